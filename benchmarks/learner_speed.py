@@ -88,14 +88,16 @@ def polyrl_steps_per_second(settings: Settings, batch_size: int, steps: int) -> 
     buffer = replay.init(settings.buffer_size, spec.obs_dim, spec.action_dim)
     k = settings.chunk
 
-    # k updates and the next action in one call: one dispatch and one device-to-host
-    # transfer (the action) per k env steps. Storing stays a call of its own: fused with
-    # sampling from the same buffer, XLA would copy the whole buffer on every call.
-    def train_then_act(state, buffer, next_obs):
-        state, metrics = learner.train(state, buffer, k)
-        return state, learner.act(state, next_obs[None])[0], metrics
-
-    fused = jax.jit(train_then_act, donate_argnums=0)
+    # The pipelined schedule: each chunk's k updates are dispatched before its k env
+    # steps and run on the device while the host steps the env. The updates of chunk c
+    # therefore draw from the transitions of the chunks before c, the one difference
+    # from SB3, whose updates may also draw the k transitions just collected; the
+    # actions of chunk c come from the actor after all earlier chunks' updates, as in
+    # SB3. With k = 1 the action is dispatched before the update that takes over the
+    # state's buffers; with k > 1 the chunk keeps acting with that state, so it is not
+    # donated.
+    act = jax.jit(lambda state, obs: learner.act(state, obs[None])[0])
+    train = jax.jit(learner.train, static_argnums=2, donate_argnums=(0,) if k == 1 else ())
     rng = np.random.default_rng(settings.seed)
     low, high = env.action_space.low, env.action_space.high
     obs, _ = env.reset(seed=settings.seed)
@@ -118,23 +120,28 @@ def polyrl_steps_per_second(settings: Settings, batch_size: int, steps: int) -> 
     block, random_block = random_block, block
     buffer = replay.add(buffer, random_block.batch())
 
-    # One chunk with the current (untrained) actor compiles the fused call; not timed.
-    action = np.asarray(learner.act(state, obs[None])[0])
+    # The first chunk compiles act, train and add; it is not timed.
     timed_chunks = max(1, steps // k)
+    pending = None
     t0 = 0.0
     for chunk in range(timed_chunks + 1):
         if chunk == 1:
             t0 = time.perf_counter()
+        actor = state
+        action = act(actor, obs)
+        if pending is not None:
+            buffer = replay.add(buffer, pending)
+        state, metrics = train(state, buffer, k)
         for i in range(k):
+            if i:
+                action = act(actor, obs)
             noisy = np.clip(
-                action + settings.noise_sigma * rng.standard_normal(len(low)), low, high
+                np.asarray(action) + settings.noise_sigma * rng.standard_normal(len(low)),
+                low,
+                high,
             )
             env_step(noisy.astype(np.float32))
-            if i < k - 1:
-                action = np.asarray(learner.act(state, obs[None])[0])
-        buffer = replay.add(buffer, block.batch())
-        state, action, metrics = fused(state, buffer, obs)
-        action = np.asarray(action)
+        pending = block.batch()
     jax.block_until_ready(state)
     elapsed = time.perf_counter() - t0
     assert np.isfinite(float(metrics["critic_loss"])), "polyrl DDPG diverged"
@@ -159,7 +166,9 @@ class _HostBlock:
         self.i += 1
 
     def batch(self) -> Batch:
-        return Batch(self.obs, self.action, self.reward, self.next_obs, self.terminated)
+        """The block's transitions as a Batch of copies (the arrays are refilled)."""
+        arrays = (self.obs, self.action, self.reward, self.next_obs, self.terminated)
+        return Batch(*(x.copy() for x in arrays))
 
 
 def sb3_steps_per_second(settings: Settings, batch_size: int, steps: int) -> float:
