@@ -3,21 +3,25 @@
     python benchmarks/learner_speed.py [--steps 3000] [--learning-starts 1000]
         [--batch-sizes 32 256] [--repeats 1] [--chunk 1] [--torch-threads N] [--seed 0]
 
-Both learners run the same off-policy loop with one gradient update per env step: act
-with the actor plus Gaussian noise (sigma 0.1), step Hopper-v5, store the transition,
-update on a minibatch, after ``--learning-starts`` uniformly random steps. Settings are
-identical: actor and critic MLPs (400, 300), Adam 1e-3 for both, tau 0.001, gamma 0.99,
-a buffer of 10^6, the batch size given. Only the steps after learning starts are timed,
-and for polyrl after its one-off jit compilation. polyrl makes two jitted calls per env
-step: ``replay.add``, then ``train`` and ``act`` fused into one, whose action is the one
-device-to-host transfer; minibatches are drawn inside jit. The two run interleaved (SB3, polyrl,
-SB3, polyrl, ...) so that both see the same machine load, and the ratio is printed per
-batch size.
+Both learners train DDPG with Gaussian action noise (sigma 0.1) on Hopper-v5 through
+their own training loops, with one gradient update per env step: polyrl's is
+``polyrl.train.start_run`` (the plain off-policy loop of ``polyrl train``), SB3's is
+``DDPG.learn``. Settings are identical: actor and critic MLPs (400, 300), Adam 1e-3 for
+both, tau 0.001, gamma 0.99, a buffer of 10^6, the batch size given, updates from
+``--learning-starts`` on. Only the steps after learning starts are timed (before them SB3
+acts uniformly at random and polyrl with its untrained actor), polyrl's without its
+one-off jit compilation and its one evaluation at the end, as its metrics.csv counts
+them. The two run interleaved (SB3, polyrl, SB3, polyrl, ...) so that both see the same
+machine load, and the ratio is printed per batch size.
 
-``--chunk k`` makes both loops collect k env steps with the current actor and then run k
-updates (SB3: ``train_freq=k, gradient_steps=k``); polyrl then runs the k updates as one
-``lax.scan`` in one jitted call. With the default k = 1 every action comes from the actor
-updated on the step before, in both.
+One difference in order, documented in ``polyrl.train.behaviour``: polyrl dispatches a
+step's action, then the updates, and steps the env while they run, so an update draws
+from the transitions before its step; SB3's may also draw the one just stored. Both act
+with an actor that has had the same number of updates.
+
+``--chunk k`` makes both collect k env steps and then run k updates (polyrl's
+``train_every=k``, SB3's ``train_freq=k, gradient_steps=k``); polyrl runs the k updates
+as one ``lax.scan`` in one jitted call.
 
 It also prints the ceiling on polyrl's update rate: the float32 matmul rate of this
 machine (a 1024 x 1024 matmul, measured in the same run) divided by the FLOPs of one
@@ -28,7 +32,9 @@ update (from XLA's cost analysis of the compiled update), and polyrl's update ra
 from __future__ import annotations
 
 import argparse
+import csv
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,6 +48,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _machine import describe
 from polyrl import agents, replay
 from polyrl.agents.base import AgentSpec, Batch
+from polyrl.train import start_run
+from polyrl.train.config import build_config
 
 PACKAGES = (
     "polyrl", "numpy", "jax", "jaxlib", "flax", "optax", "torch", "stable-baselines3",
@@ -79,96 +87,49 @@ def ddpg_config(settings: Settings, batch_size: int) -> agents.DDPGConfig:
 
 
 def polyrl_steps_per_second(settings: Settings, batch_size: int, steps: int) -> float:
-    """Env steps per second of polyrl's DDPG loop, over ``steps`` steps after learning starts."""
-    env = gym.make(settings.env_id)
-    spec = AgentSpec.from_spaces(env.observation_space, env.action_space)
-    learner = agents.get_learner("ddpg")
-    config = ddpg_config(settings, batch_size)
-    state = learner.init(jax.random.key(settings.seed), spec, config)
-    buffer = replay.init(settings.buffer_size, spec.obs_dim, spec.action_dim)
-    k = settings.chunk
+    """Env steps per second of polyrl's own training loop (``polyrl.train.start_run``,
+    DDPG with Gaussian noise), over the ``steps`` steps after learning starts.
 
-    # The pipelined schedule: each chunk's k updates are dispatched before its k env
-    # steps and run on the device while the host steps the env. The updates of chunk c
-    # therefore draw from the transitions of the chunks before c, the one difference
-    # from SB3, whose updates may also draw the k transitions just collected; the
-    # actions of chunk c come from the actor after all earlier chunks' updates, as in
-    # SB3. With k = 1 the action is dispatched before the update that takes over the
-    # state's buffers; with k > 1 the chunk keeps acting with that state, so it is not
-    # donated.
-    act = jax.jit(lambda state, obs: learner.act(state, obs[None])[0])
-    train = jax.jit(learner.train, static_argnums=2, donate_argnums=(0,) if k == 1 else ())
-    rng = np.random.default_rng(settings.seed)
-    low, high = env.action_space.low, env.action_space.high
-    obs, _ = env.reset(seed=settings.seed)
-    obs = obs.astype(np.float32)
-    block = _HostBlock(k, spec.obs_dim, spec.action_dim)
-
-    def env_step(action: np.ndarray) -> None:
-        nonlocal obs
-        next_obs, reward, terminated, truncated, _ = env.step(action)
-        block.put(obs, action, reward, next_obs, terminated)
-        obs = next_obs.astype(np.float32)
-        if terminated or truncated:
-            obs, _ = env.reset()
-            obs = obs.astype(np.float32)
-
-    random_block = _HostBlock(settings.learning_starts, spec.obs_dim, spec.action_dim)
-    block, random_block = random_block, block
-    for _ in range(settings.learning_starts):
-        env_step(rng.uniform(low, high).astype(np.float32))
-    block, random_block = random_block, block
-    buffer = replay.add(buffer, random_block.batch())
-
-    # The first chunk compiles act, train and add; it is not timed.
-    timed_chunks = max(1, steps // k)
-    pending = None
-    t0 = 0.0
-    for chunk in range(timed_chunks + 1):
-        if chunk == 1:
-            t0 = time.perf_counter()
-        actor = state
-        action = act(actor, obs)
-        if pending is not None:
-            buffer = replay.add(buffer, pending)
-        state, metrics = train(state, buffer, k)
-        for i in range(k):
-            if i:
-                action = act(actor, obs)
-            noisy = np.clip(
-                np.asarray(action) + settings.noise_sigma * rng.standard_normal(len(low)),
-                low,
-                high,
-            )
-            env_step(noisy.astype(np.float32))
-        pending = block.batch()
-    jax.block_until_ready(state)
-    elapsed = time.perf_counter() - t0
-    assert np.isfinite(float(metrics["critic_loss"])), "polyrl DDPG diverged"
-    return timed_chunks * k / elapsed
-
-
-class _HostBlock:
-    """A host-side block of transitions, filled one env step at a time."""
-
-    def __init__(self, n: int, obs_dim: int, action_dim: int) -> None:
-        self.n, self.i = n, 0
-        self.obs = np.zeros((n, obs_dim), np.float32)
-        self.action = np.zeros((n, action_dim), np.float32)
-        self.reward = np.zeros(n, np.float32)
-        self.next_obs = np.zeros((n, obs_dim), np.float32)
-        self.terminated = np.zeros(n, np.float32)
-
-    def put(self, obs, action, reward, next_obs, terminated) -> None:
-        i = self.i % self.n
-        self.obs[i], self.action[i], self.reward[i] = obs, action, reward
-        self.next_obs[i], self.terminated[i] = next_obs, float(terminated)
-        self.i += 1
-
-    def batch(self) -> Batch:
-        """The block's transitions as a Batch of copies (the arrays are refilled)."""
-        arrays = (self.obs, self.action, self.reward, self.next_obs, self.terminated)
-        return Batch(*(x.copy() for x in arrays))
+    The figure is the run's own: the env steps of the metrics rows after learning starts
+    over their seconds, which leave out jit compilation and the one evaluation at the end.
+    """
+    config = build_config(
+        loop={
+            "env": settings.env_id,
+            "agent": "ddpg",
+            "explorer": "gaussian",
+            "seed": settings.seed,
+            "steps": settings.learning_starts + steps,
+            "buffer_size": settings.buffer_size,
+            "learning_starts": settings.learning_starts,
+            "updates_per_step": 1,
+            "train_every": settings.chunk,
+            "eval_every": settings.learning_starts + steps,
+            "eval_episodes": 1,
+            "log_every": settings.learning_starts,
+            "checkpoint_every": settings.learning_starts + steps,
+        },
+        agent={
+            "hidden_sizes": settings.hidden_sizes,
+            "actor_lr": settings.learning_rate,
+            "critic_lr": settings.learning_rate,
+            "tau": settings.tau,
+            "gamma": settings.gamma,
+            "batch_size": batch_size,
+        },
+        explorer={"sigma": settings.noise_sigma},
+    )
+    with tempfile.TemporaryDirectory() as out:
+        start_run(config, out, progress=False)
+        with open(Path(out) / "metrics.csv", newline="") as f:
+            rows = list(csv.DictReader(f))
+    start, seconds = settings.learning_starts, 0.0
+    for row in rows:
+        step = int(row["env_step"])
+        if step > start:
+            seconds += (step - start) / float(row["sps"])
+            start = step
+    return (start - settings.learning_starts) / seconds
 
 
 def sb3_steps_per_second(settings: Settings, batch_size: int, steps: int) -> float:

@@ -4,6 +4,14 @@ Learning is two jitted calls per block of k steps: ``polyrl.replay.add`` (in pla
 buffer donated), then the learner's ``train`` of k * updates_per_step updates. They stay
 two calls on purpose: fused into one, XLA copies the whole buffer on every call, since
 the training scan reads the buffer that the call also returns.
+
+The loops pipeline the two: a step's action is dispatched first, then the updates of the
+block collected just before it, and only then does the host wait for the action. The
+device runs those updates while the host steps the env, so each block's updates draw
+from the blocks before it, and the actor that acts on a step has had as many updates as
+in the unpipelined order (the same rule as Stable-Baselines3's, one block behind in the
+data). With one update per env step on a CPU, the env step and the host's share of the
+loop then leave the critical path (figures in docs/benchmarks.md).
 """
 
 from __future__ import annotations
@@ -14,20 +22,26 @@ from typing import Any
 import jax
 import numpy as np
 
-# policy(learner_state, obs (obs_dim,), env_step) -> action (action_dim,) on the host
-Policy = Callable[[Any, np.ndarray, int], np.ndarray]
+# policy(learner_state, obs (obs_dim,), env_step) -> the action (action_dim,) as a
+# device array still being computed; ``np.asarray`` on it waits for it.
+Policy = Callable[[Any, np.ndarray, int], jax.Array]
 
 
 def behaviour_policy(learner: Any, key: jax.Array) -> Policy:
     """The learner's own behaviour (``explore``: deterministic for DDPG and TD3, a sample
-    for SAC) as a host function. ``key`` is folded with the env step, so that no key is
-    split on the host and the same step always draws the same sample."""
+    for SAC), dispatched without waiting. ``key`` is folded with the env step, so that no
+    key is split on the host and the same step always draws the same sample."""
 
     @jax.jit
     def device_policy(state: Any, obs: jax.Array, step: jax.Array) -> jax.Array:
         return learner.explore(state, obs[None], jax.random.fold_in(key, step))[0]
 
-    def policy(state: Any, obs: np.ndarray, step: int) -> np.ndarray:
-        return np.asarray(device_policy(state, obs, np.uint32(step)), dtype=np.float64)
+    def policy(state: Any, obs: np.ndarray, step: int) -> jax.Array:
+        return device_policy(state, obs, np.uint32(step))
 
     return policy
+
+
+def on_host(action: jax.Array) -> np.ndarray:
+    """A dispatched action on the host, float64 (the explorers' arithmetic), once ready."""
+    return np.asarray(action, dtype=np.float64)

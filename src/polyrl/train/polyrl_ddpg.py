@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from polyrl.train.behaviour import Policy
+from polyrl.train.behaviour import Policy, on_host
 from polyrl.train.environment import agent_spec
 from polyrl.train.rollout import TransitionBlock
 from polyrl.train.session import TrainingSession
@@ -68,20 +68,30 @@ def run_polyrl_ddpg(session: TrainingSession, policy: Policy) -> None:
             e += n
             session.after_block(n, "explore")
 
-        # DDPG phase, from the last exploration state, with the critic trained above.
-        t = 0
+        # DDPG phase, from the last exploration state, with the critic trained above. A
+        # block is learned from once the next block's first action is dispatched, so
+        # that its updates run while the env steps (polyrl.train.behaviour); the phase's
+        # last block right after it is collected, so that none is left over at the
+        # cycle's checkpoint.
+        t, collected = 0, None
         while t < loop.ddpg_steps and session.steps_left > 0:
             n = min(loop.train_every, loop.ddpg_steps - t, session.steps_left)
             block = TransitionBlock(n, obs_dim, action_dim)
             for i in range(n):
                 obs = runner.current_obs()
                 mu = policy(state.learner, obs, state.env_step + i)
-                action = noise.act(mu[None], obs[None])[0]
+                if collected is not None:
+                    session.store_and_learn("replay", collected, learner.train)
+                    collected = None
+                action = noise.act(on_host(mu)[None], obs[None])[0]
                 if runner.step(action, block).done:
                     noise.end_episode(np.array([True]))
                     noise.reset()
-            session.store_and_learn("replay", block, learner.train)
             t += n
+            if t >= loop.ddpg_steps or session.steps_left == n:
+                session.store_and_learn("replay", block, learner.train)
+            else:
+                collected = block
             session.after_block(n, "ddpg")
 
         state.cycle += 1

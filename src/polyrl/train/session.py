@@ -105,6 +105,7 @@ class TrainingSession:
         self._interval_start = (self.state.env_step, time.perf_counter(), compile_seconds())
         self._excluded = 0.0  # evaluation seconds in the current interval
         self.sps: float | None = None
+        self._donated: dict[Any, Any] = {}
         self._bar = tqdm(
             total=self.loop.steps,
             initial=state.env_step,
@@ -133,7 +134,7 @@ class TrainingSession:
         count = min(state.buffer_counts[buffer] + n, state.buffers[buffer].capacity)
         state.buffers[buffer] = replay.add(state.buffers[buffer], batch)
         if count > self.loop.learning_starts:
-            state.learner, state.last_metrics = train(
+            state.learner, state.last_metrics = self._donating(train)(
                 state.learner, state.buffers[buffer], n * self.loop.updates_per_step
             )
         state.buffer_counts[buffer] = count
@@ -204,6 +205,17 @@ class TrainingSession:
 
     def wall_time(self) -> float:
         return self._wall_offset + time.perf_counter() - self._started
+
+    def _donating(self, train: Any) -> Any:
+        """``train`` with the learner state's buffers handed over to its result.
+
+        The loop never reads a learner state again once it is trained from, but for a
+        step's action dispatched just before (its read is waited for), so the updates
+        write in place instead of into fresh memory on every call.
+        """
+        if train not in self._donated:
+            self._donated[train] = jax.jit(train, static_argnums=2, donate_argnums=0)
+        return self._donated[train]
 
     # --- rows and evaluation --------------------------------------------------------------
 
