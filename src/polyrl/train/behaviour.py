@@ -1,17 +1,20 @@
 """The behaviour policy both loops act with, as one jitted call per env step.
 
 Learning is two jitted calls per block of k steps: ``polyrl.replay.add`` (in place, its
-buffer donated), then the learner's ``train`` of k * updates_per_step updates. They stay
-two calls on purpose: fused into one, XLA copies the whole buffer on every call, since
-the training scan reads the buffer that the call also returns.
+buffer donated), then the learner's ``train`` of k * updates_per_step updates (its
+learner state donated too, see ``TrainingSession``). They stay two calls on purpose:
+fused into one, XLA drops the scan of a single update and fuses the buffer write into
+the minibatch reads, and then copies the whole buffer on every call.
 
-The loops pipeline the two: a step's action is dispatched first, then the updates of the
-block collected just before it, and only then does the host wait for the action. The
-device runs those updates while the host steps the env, so each block's updates draw
-from the blocks before it, and the actor that acts on a step has had as many updates as
-in the unpipelined order (the same rule as Stable-Baselines3's, one block behind in the
-data). With one update per env step on a CPU, the env step and the host's share of the
-loop then leave the critical path (figures in docs/benchmarks.md).
+The loops pipeline acting and learning: a step's action is dispatched first, then the
+updates of the block collected just before it, and only then does the host wait for the
+action. The device runs those updates while the host steps the env, so each block's
+updates draw from the blocks before it. With k = 1 (one update per env step) the actor
+acting on a step has had as many updates as in the unpipelined order (Stable-Baselines3's),
+each drawn one step behind in the data; with k > 1 only a block's first step acts before
+the previous block's updates, and the others wait for them. With one update per env
+step on a CPU, the env step and the host's share of the loop leave the critical path
+(figures in docs/benchmarks.md).
 """
 
 from __future__ import annotations
