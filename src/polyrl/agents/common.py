@@ -1,4 +1,4 @@
-"""Pieces every learner shares: argument checks, keys, the TD target."""
+"""Pieces every learner shares: argument checks, keys, the TD target, the Adam step."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ from typing import Any
 
 import jax
 import jax.numpy as jnp
+import optax
 
 from polyrl.agents.base import AgentSpec
 
@@ -68,3 +69,9 @@ def init_networks(
     obs = jnp.zeros((1, spec.obs_dim), jnp.float32)
     action = jnp.zeros((1, spec.action_dim), jnp.float32)
     return key, actor.init(actor_key, obs), critic.init(critic_key, obs, action)
+
+
+def adam_step(learning_rate: float, params: Any, grads: Any, opt_state: Any) -> tuple[Any, Any]:
+    """One Adam step of ``params`` along ``grads``: (the new params, the new Adam state)."""
+    steps, opt_state = optax.adam(learning_rate).update(grads, opt_state)
+    return optax.apply_updates(params, steps), opt_state

@@ -13,86 +13,40 @@ what PolyRL's exploration phase trains, while the chain, not the actor, acts.
 
 from __future__ import annotations
 
-from functools import partial
 from typing import Any
 
 import jax
 import jax.numpy as jnp
 import optax
-from flax import struct
 
 from polyrl.agents.base import AgentSpec, Batch
-from polyrl.agents.common import check_config, check_spec, init_networks, raw_key, td_target
+from polyrl.agents.common import adam_step, td_target
 from polyrl.agents.config import DDPGConfig
+from polyrl.agents.deterministic import (
+    DeterministicState,
+    act,
+    deterministic_actor,
+    explore,
+    init_state,
+)
 from polyrl.agents.learner_functions import build_learner
-from polyrl.agents.networks import Critic, DeterministicActor
+from polyrl.agents.networks import Critic
 
-
-@struct.dataclass
-class DDPGState:
-    """Everything a DDPG learner is; a pytree of arrays plus static spec and config."""
-
-    actor_params: Any
-    critic_params: Any
-    actor_target: Any
-    critic_target: Any
-    actor_opt: Any
-    critic_opt: Any
-    key: jax.Array  # uint32 PRNG key (2,), advanced by every update
-    updates: jax.Array  # () int32, number of actor-critic or critic-only updates so far
-    spec: AgentSpec = struct.field(pytree_node=False)
-    config: DDPGConfig = struct.field(pytree_node=False)
-
-
-def _actor(spec: AgentSpec, config: DDPGConfig) -> DeterministicActor:
-    return DeterministicActor(config.hidden_sizes, spec.action_low, spec.action_high)
+DDPGState = DeterministicState
 
 
 def _critic(config: DDPGConfig) -> Critic:
     return Critic(config.hidden_sizes)
 
 
-@partial(jax.jit, static_argnums=(1, 2))
-def _init(key: jax.Array, spec: AgentSpec, config: DDPGConfig) -> DDPGState:
-    key, actor_params, critic_params = init_networks(
-        key, spec, _actor(spec, config), _critic(config)
-    )
-    return DDPGState(
-        actor_params=actor_params,
-        critic_params=critic_params,
-        actor_target=actor_params,
-        critic_target=critic_params,
-        actor_opt=optax.adam(config.actor_lr).init(actor_params),
-        critic_opt=optax.adam(config.critic_lr).init(critic_params),
-        key=key,
-        updates=jnp.zeros((), jnp.int32),
-        spec=spec,
-        config=config,
-    )
-
-
 def init(key: jax.Array, spec: AgentSpec, config: DDPGConfig) -> DDPGState:
     """A fresh learner: online and target networks equal, Adam states zero."""
-    check_spec(spec)
-    check_config(config, DDPGConfig)
-    return _init(raw_key(key), spec, config)
-
-
-@jax.jit
-def act(state: DDPGState, obs: jax.Array) -> jax.Array:
-    """The deterministic policy mu(obs): (B, obs_dim) -> (B, action_dim), in the box."""
-    return _actor(state.spec, state.config).apply(state.actor_params, obs)
-
-
-def explore(state: DDPGState, obs: jax.Array, key: jax.Array) -> jax.Array:
-    """DDPG's behaviour is its deterministic policy; exploration noise is the explorer's."""
-    del key
-    return act(state, obs)
+    return init_state(key, spec, config, DDPGConfig, Critic)
 
 
 def _critic_step(state: DDPGState, batch: Batch) -> tuple[DDPGState, dict]:
     config = state.config
-    actor, critic = _actor(state.spec, config), _critic(config)
+    actor, critic = deterministic_actor(state.spec, config), _critic(config)
     next_action = actor.apply(state.actor_target, batch.next_obs)
     next_q = critic.apply(state.critic_target, batch.next_obs, next_action)
     target = td_target(batch.reward, batch.terminated, config.gamma, next_q)
@@ -102,8 +56,9 @@ def _critic_step(state: DDPGState, batch: Batch) -> tuple[DDPGState, dict]:
         return jnp.mean((q - target) ** 2), q
 
     (loss, q), grads = jax.value_and_grad(loss_fn, has_aux=True)(state.critic_params)
-    steps, critic_opt = optax.adam(config.critic_lr).update(grads, state.critic_opt)
-    critic_params = optax.apply_updates(state.critic_params, steps)
+    critic_params, critic_opt = adam_step(
+        config.critic_lr, state.critic_params, grads, state.critic_opt
+    )
     state = state.replace(
         critic_params=critic_params,
         critic_opt=critic_opt,
@@ -124,7 +79,7 @@ def _update(state: DDPGState, batch: Batch) -> tuple[DDPGState, dict]:
     """One critic then actor step, and both soft target updates, on ``batch``."""
     state, metrics = _critic_step(state, batch)
     config = state.config
-    actor, critic = _actor(state.spec, config), _critic(config)
+    actor, critic = deterministic_actor(state.spec, config), _critic(config)
 
     def loss_fn(params: Any) -> jax.Array:
         return -jnp.mean(
@@ -132,8 +87,7 @@ def _update(state: DDPGState, batch: Batch) -> tuple[DDPGState, dict]:
         )
 
     loss, grads = jax.value_and_grad(loss_fn)(state.actor_params)
-    steps, actor_opt = optax.adam(config.actor_lr).update(grads, state.actor_opt)
-    actor_params = optax.apply_updates(state.actor_params, steps)
+    actor_params, actor_opt = adam_step(config.actor_lr, state.actor_params, grads, state.actor_opt)
     state = state.replace(
         actor_params=actor_params,
         actor_opt=actor_opt,

@@ -25,7 +25,14 @@ import optax
 from flax import struct
 
 from polyrl.agents.base import AgentSpec, Batch
-from polyrl.agents.common import check_config, check_spec, init_networks, raw_key, td_target
+from polyrl.agents.common import (
+    adam_step,
+    check_config,
+    check_spec,
+    init_networks,
+    raw_key,
+    td_target,
+)
 from polyrl.agents.config import SACConfig
 from polyrl.agents.learner_functions import build_learner
 from polyrl.agents.networks import GaussianActor, TwinCritic, scale_to_box
@@ -134,8 +141,9 @@ def _critic_step(state: SACState, batch: Batch) -> tuple[SACState, dict]:
         return jnp.sum(jnp.mean((q - target) ** 2, axis=1)), q
 
     (loss, q), grads = jax.value_and_grad(loss_fn, has_aux=True)(state.critic_params)
-    steps, critic_opt = optax.adam(config.critic_lr).update(grads, state.critic_opt)
-    critic_params = optax.apply_updates(state.critic_params, steps)
+    critic_params, critic_opt = adam_step(
+        config.critic_lr, state.critic_params, grads, state.critic_opt
+    )
     state = state.replace(
         critic_params=critic_params,
         critic_opt=critic_opt,
@@ -167,8 +175,7 @@ def _update(state: SACState, batch: Batch) -> tuple[SACState, dict]:
         return jnp.mean(alpha * logp - q), logp
 
     (actor_loss, logp), grads = jax.value_and_grad(actor_loss_fn, has_aux=True)(state.actor_params)
-    steps, actor_opt = optax.adam(config.actor_lr).update(grads, state.actor_opt)
-    actor_params = optax.apply_updates(state.actor_params, steps)
+    actor_params, actor_opt = adam_step(config.actor_lr, state.actor_params, grads, state.actor_opt)
 
     entropy_gap = jax.lax.stop_gradient(logp + _target_entropy(state.spec, config))
 
@@ -176,11 +183,11 @@ def _update(state: SACState, batch: Batch) -> tuple[SACState, dict]:
         return -jnp.mean(log_alpha * entropy_gap)
 
     alpha_loss, alpha_grad = jax.value_and_grad(alpha_loss_fn)(state.log_alpha)
-    alpha_step, alpha_opt = optax.adam(config.alpha_lr).update(alpha_grad, state.alpha_opt)
+    log_alpha, alpha_opt = adam_step(config.alpha_lr, state.log_alpha, alpha_grad, state.alpha_opt)
     state = state.replace(
         actor_params=actor_params,
         actor_opt=actor_opt,
-        log_alpha=optax.apply_updates(state.log_alpha, alpha_step),
+        log_alpha=log_alpha,
         alpha_opt=alpha_opt,
         key=key,
     )

@@ -21,80 +21,35 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 import optax
-from flax import struct
 
 from polyrl.agents.base import AgentSpec, Batch
-from polyrl.agents.common import check_config, check_spec, init_networks, raw_key, td_target
+from polyrl.agents.common import adam_step, td_target
 from polyrl.agents.config import TD3Config
+from polyrl.agents.deterministic import (
+    DeterministicState,
+    act,
+    deterministic_actor,
+    explore,
+    init_state,
+)
 from polyrl.agents.learner_functions import build_learner
-from polyrl.agents.networks import DeterministicActor, TwinCritic, box_half_width
+from polyrl.agents.networks import TwinCritic, box_half_width
 
-
-@struct.dataclass
-class TD3State:
-    """Everything a TD3 learner is; a pytree of arrays plus static spec and config."""
-
-    actor_params: Any
-    critic_params: Any  # both critics, stacked on a leading axis of 2
-    actor_target: Any
-    critic_target: Any
-    actor_opt: Any
-    critic_opt: Any
-    key: jax.Array  # uint32 PRNG key (2,), advanced by every update
-    updates: jax.Array  # () int32, critic updates so far; the actor follows every delay-th
-    spec: AgentSpec = struct.field(pytree_node=False)
-    config: TD3Config = struct.field(pytree_node=False)
-
-
-def _actor(spec: AgentSpec, config: TD3Config) -> DeterministicActor:
-    return DeterministicActor(config.hidden_sizes, spec.action_low, spec.action_high)
+TD3State = DeterministicState
 
 
 def _critic(config: TD3Config) -> TwinCritic:
     return TwinCritic(config.hidden_sizes)
 
 
-@partial(jax.jit, static_argnums=(1, 2))
-def _init(key: jax.Array, spec: AgentSpec, config: TD3Config) -> TD3State:
-    key, actor_params, critic_params = init_networks(
-        key, spec, _actor(spec, config), _critic(config)
-    )
-    return TD3State(
-        actor_params=actor_params,
-        critic_params=critic_params,
-        actor_target=actor_params,
-        critic_target=critic_params,
-        actor_opt=optax.adam(config.actor_lr).init(actor_params),
-        critic_opt=optax.adam(config.critic_lr).init(critic_params),
-        key=key,
-        updates=jnp.zeros((), jnp.int32),
-        spec=spec,
-        config=config,
-    )
-
-
 def init(key: jax.Array, spec: AgentSpec, config: TD3Config) -> TD3State:
     """A fresh learner: online and target networks equal, Adam states zero."""
-    check_spec(spec)
-    check_config(config, TD3Config)
-    return _init(raw_key(key), spec, config)
-
-
-@jax.jit
-def act(state: TD3State, obs: jax.Array) -> jax.Array:
-    """The deterministic policy mu(obs): (B, obs_dim) -> (B, action_dim), in the box."""
-    return _actor(state.spec, state.config).apply(state.actor_params, obs)
-
-
-def explore(state: TD3State, obs: jax.Array, key: jax.Array) -> jax.Array:
-    """TD3's behaviour is its deterministic policy; exploration noise is the explorer's."""
-    del key
-    return act(state, obs)
+    return init_state(key, spec, config, TD3Config, TwinCritic)
 
 
 def _critic_step(state: TD3State, batch: Batch) -> tuple[TD3State, dict]:
     config, spec = state.config, state.spec
-    actor, critic = _actor(spec, config), _critic(config)
+    actor, critic = deterministic_actor(spec, config), _critic(config)
     key, noise_key = jax.random.split(state.key)
     half_width = box_half_width(spec.action_low, spec.action_high)
     noise = config.target_noise * jax.random.normal(noise_key, batch.action.shape)
@@ -112,9 +67,11 @@ def _critic_step(state: TD3State, batch: Batch) -> tuple[TD3State, dict]:
         return jnp.sum(jnp.mean((q - target) ** 2, axis=1)), q
 
     (loss, q), grads = jax.value_and_grad(loss_fn, has_aux=True)(state.critic_params)
-    steps, critic_opt = optax.adam(config.critic_lr).update(grads, state.critic_opt)
+    critic_params, critic_opt = adam_step(
+        config.critic_lr, state.critic_params, grads, state.critic_opt
+    )
     state = state.replace(
-        critic_params=optax.apply_updates(state.critic_params, steps),
+        critic_params=critic_params,
         critic_opt=critic_opt,
         key=key,
         updates=state.updates + 1,
@@ -142,7 +99,7 @@ def _update_critic(state: TD3State, batch: Batch) -> tuple[TD3State, dict]:
 
 def _actor_objective(state: TD3State, actor_params: Any, obs: jax.Array) -> jax.Array:
     """-mean Q1(s, mu(s)), the loss the actor descends."""
-    actor, critic = _actor(state.spec, state.config), _critic(state.config)
+    actor, critic = deterministic_actor(state.spec, state.config), _critic(state.config)
     return -jnp.mean(critic.apply(state.critic_params, obs, actor.apply(actor_params, obs))[0])
 
 
@@ -155,8 +112,9 @@ def _update(state: TD3State, batch: Batch) -> tuple[TD3State, dict]:
         loss, grads = jax.value_and_grad(partial(_actor_objective, state))(
             state.actor_params, batch.obs
         )
-        steps, actor_opt = optax.adam(config.actor_lr).update(grads, state.actor_opt)
-        actor_params = optax.apply_updates(state.actor_params, steps)
+        actor_params, actor_opt = adam_step(
+            config.actor_lr, state.actor_params, grads, state.actor_opt
+        )
         state = _soft_update_critic_target(state).replace(
             actor_params=actor_params,
             actor_opt=actor_opt,
