@@ -32,7 +32,6 @@ update (from XLA's cost analysis of the compiled update), and polyrl's update ra
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 import tempfile
 import time
@@ -48,7 +47,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _machine import describe
 from polyrl import agents, replay
 from polyrl.agents.base import AgentSpec, Batch
-from polyrl.train import start_run
+from polyrl.train import RunDirectory, start_run
 from polyrl.train.config import build_config
 
 PACKAGES = (
@@ -120,9 +119,7 @@ def polyrl_steps_per_second(settings: Settings, batch_size: int, steps: int) -> 
         explorer={"sigma": settings.noise_sigma},
     )
     with tempfile.TemporaryDirectory() as out:
-        start_run(config, out, progress=False)
-        with open(Path(out) / "metrics.csv", newline="") as f:
-            rows = list(csv.DictReader(f))
+        rows = RunDirectory(start_run(config, out, progress=False).path).read_metrics()
     start, seconds = settings.learning_starts, 0.0
     for row in rows:
         step = int(row["env_step"])
