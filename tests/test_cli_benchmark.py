@@ -63,3 +63,44 @@ def test_a_tiny_navigation_study_completes_reports_and_resumes(tmp_path, capsys)
     # The same command again trains nothing and reports again.
     assert main([*argv, "--workers", "2", "--no-progress"]) == 0
     assert "(7 skipped as already done)" in capsys.readouterr().out
+
+
+def test_a_row_of_runs_csv_trains_the_same_run_again(tmp_path, capsys, monkeypatch):
+    import csv
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location(
+        "reproduce_row", Path(__file__).parents[1] / "scripts" / "reproduce_row.py"
+    )
+    reproduce_row = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(reproduce_row)
+
+    name = "polyrl_Maze2D-v0__pink__ddpg__seed=1"
+    out = tmp_path / "study"
+    argv = ["benchmark", "navigation", "--seeds", "2", "--steps", "1200", "--only", name]
+    assert main([*argv, "--out", str(out), "--workers", "1", "--no-progress"]) == 0
+    assert "1 runs in" in capsys.readouterr().out
+    (row,) = list(csv.DictReader((out / "report" / "runs.csv").read_text().splitlines()))
+    assert row["run"] == name and row["seed"] == "1"
+    assert row["command"] == (
+        "polyrl benchmark navigation --budget small --seeds 2 --steps 1200 "
+        f"--only {name} --out reproduce/navigation-small"
+    )
+    # The script runs the row's command in a folder of its own: the same final return.
+    work = tmp_path / "again"
+    work.mkdir()
+    expected, got = reproduce_row.reproduce(row, work)
+    assert got == expected
+    assert (work / "reproduce" / "navigation-small" / "runs" / name / "metrics.csv").exists()
+    # An unknown run is refused with the closest names, before anything is written.
+    bad = [
+        "benchmark",
+        "navigation",
+        "--only",
+        name.replace("pink", "pnik"),
+        "--out",
+        str(tmp_path / "x"),
+    ]
+    assert main(bad) == 2
+    assert "unknown run" in capsys.readouterr().err and not (tmp_path / "x").exists()

@@ -51,6 +51,8 @@ def test_each_suite_runs_every_strategy_with_ddpg_and_sac_with_either_warm_up(na
     expected = {(t, s, "ddpg", None) for t in TASKS[name] for s in DDPG_STRATEGIES} | {
         (t, "warmup", "sac", w) for t in TASKS[name] for w in ("polyrl-2021", "uniform")
     }
+    if budget == "paper":  # gSDE with SB3's SAC: too costly for the small budget
+        expected |= {(t, "gsde", "sb3-sac", None) for t in TASKS[name]}
     counts = methods(suite.runs)
     assert set(counts) == expected
     assert set(counts.values()) == {suite.seeds} and suite.seeds >= 5
@@ -59,8 +61,10 @@ def test_each_suite_runs_every_strategy_with_ddpg_and_sac_with_either_warm_up(na
 
 
 def test_budgets_size_every_run_alike_and_paper_keeps_the_paper_numbers():
-    assert suite_names() == ["dense", "navigation", "sparse"]
-    assert all(budget_names(n) == ["small", "paper"] for n in suite_names())
+    assert suite_names() == [
+        "dense", "navigation", "sensitivity-navigation", "sensitivity-sparse", "sparse"
+    ]  # fmt: skip
+    assert all(budget_names(n) == ["small", "paper"] for n in ("dense", "navigation", "sparse"))
     small, paper = load_suite("sparse", "small"), load_suite("sparse", "paper")
     assert {r.config.loop.steps for r in small.runs} == {30_000}
     assert {r.config.loop.steps for r in paper.runs} == {1_000_000}
@@ -133,3 +137,70 @@ def test_the_estimate_adds_fixed_training_and_evaluation_costs_and_packs_the_wor
     assert makespan([3.0, 3.0, 3.0], workers=2) == 6.0
     assert makespan([5.0, 1.0, 1.0, 1.0], workers=2) == 5.0
     assert makespan([2.0], workers=8) == 2.0 and makespan([], workers=2) == 0.0
+
+
+SENSITIVITY = {
+    "sensitivity-sparse": "polyrl/SparseHopper-v0",
+    "sensitivity-navigation": "polyrl/Maze2D-v0",
+}
+SCALE = {
+    "polyrl": "step_size",
+    "polyrl-2021": "angle_mean",
+    "gaussian": "sigma",
+    "ou": "sigma",
+    "pink": "sigma",
+}
+
+
+@pytest.mark.parametrize("name", sorted(SENSITIVITY))
+def test_the_sensitivity_studies_try_five_values_per_strategy_on_two_disjoint_seeds(name):
+    suite = load_suite(name)
+    assert suite.envs == [SENSITIVITY[name]] and suite.first_seed == 100
+    reported = {
+        r.config.loop.seed for n in ("dense", "sparse", "navigation") for r in load_suite(n).runs
+    }
+    tuning = {r.config.loop.seed for r in suite.runs}
+    assert tuning == {100, 101} and not tuning & reported
+    values = Counter()
+    for r in suite.runs:
+        assert r.config.loop.agent == "ddpg"
+        values[(r.config.loop.explorer, r.config.explorer[SCALE[r.config.loop.explorer]])] += 1
+    per_strategy = Counter(strategy for strategy, _ in values)
+    # The tuning study gives every strategy the same budget; the maze's studies the two
+    # PolyRL forms alone.
+    tried = SCALE if name == "sensitivity-sparse" else ("polyrl", "polyrl-2021")
+    assert per_strategy == {s: 5 for s in tried}
+    assert set(values.values()) == {2}  # each value on both tuning seeds
+    # The first form's persistence Lp / b0 spans two orders of magnitude.
+    persistence = [0.08 / b for (s, b) in values if s == "polyrl"]
+    assert max(persistence) / min(persistence) == pytest.approx(100)
+    # The report measures each strategy alone at each value.
+    assert suite.coverage_steps == 20_000 and suite.coverage_seeds == 3
+
+
+def test_a_part_may_run_at_some_budgets_only_and_seeds_may_start_elsewhere(tmp_path, monkeypatch):
+    monkeypatch.setattr(suites, "SUITE_DIR", tmp_path)
+    (tmp_path / "mine.toml").write_text(
+        'env = ["polyrl/Maze2D-v0"]\n[budget.small]\nseeds = 2\nfirst_seed = 7\nsteps = 1000\n'
+        "[budget.paper]\nseeds = 1\n"
+        '[[part]]\nname = "a"\n[part.grid]\nexplorer = ["gaussian"]\n'
+        '[[part]]\nname = "b"\nbudgets = ["paper"]\n[part.grid]\nexplorer = ["pink"]\n'
+    )
+    small, paper = load_suite("mine", "small"), load_suite("mine", "paper")
+    assert {(r.config.loop.explorer, r.config.loop.seed) for r in small.runs} == {
+        ("gaussian", 7),
+        ("gaussian", 8),
+    }
+    assert {r.config.loop.explorer for r in paper.runs} == {"gaussian", "pink"}
+    text = (tmp_path / "mine.toml").read_text()
+    (tmp_path / "mine.toml").write_text(text.replace('budgets = ["paper"]', 'budgets = ["papr"]'))
+    with pytest.raises(ValueError, match="part 'b': unknown budget 'papr'; did you mean 'paper'"):
+        load_suite("mine")
+
+
+def test_select_runs_keeps_the_named_runs_and_refuses_an_unknown_one():
+    suite = load_suite("navigation", seeds=2)
+    name = suite.runs[3].name
+    assert [r.name for r in suites.select_runs(suite, [name, name]).runs] == [name]
+    with pytest.raises(ValueError, match=r"unknown run .*; did you mean"):
+        suites.select_runs(suite, [name + "x"])

@@ -22,7 +22,7 @@ from polyrl.experiments.backends import make_backend
 from polyrl.experiments.estimate import MEASURE_STEPS, Estimate, estimate_wall_time
 from polyrl.experiments.runner import run_sweep
 from polyrl.experiments.store import SweepStore
-from polyrl.experiments.suites import SuiteRuns, load_suite, suite_names
+from polyrl.experiments.suites import SuiteRuns, load_suite, select_runs, suite_names
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -41,6 +41,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="study directory (default: studies/SUITE-BUDGET)",
     )
     p.add_argument(
+        "--only",
+        nargs="+",
+        metavar="RUN",
+        default=None,
+        help="train only these runs of the suite (the names --dry-run lists; each row of "
+        "the report's runs.csv gives its command)",
+    )
+    p.add_argument(
         "--dry-run",
         action="store_true",
         help="list the runs and estimate the wall time from short timed runs; train nothing",
@@ -51,7 +59,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     check_backend_arguments(args)
     workers = (os.cpu_count() or 1) if args.workers is None else args.workers
-    suite = load_suite(args.suite, args.budget, seeds=args.seeds, steps=args.steps)
+    whole = load_suite(args.suite, args.budget, seeds=args.seeds, steps=args.steps)
+    suite = whole if args.only is None else select_runs(whole, args.only)
     default_out = Path("studies") / f"{suite.name}-{suite.budget}"
     out = require_output_dir("--out", default_out if args.out is None else args.out)
     store = SweepStore(out)
@@ -85,7 +94,14 @@ def run(args: argparse.Namespace) -> int:
     # Imported here: the report's plotting stack loads only when a report is written.
     from polyrl.report.build import build_report
 
-    report = build_report([out], out / "report", opening=_opening(suite, args, out))
+    report = build_report(
+        [out],
+        out / "report",
+        opening=_opening(suite, args, out),
+        reproduce=_reproduce(whole, args),
+        coverage_steps=suite.coverage_steps,
+        coverage_seeds=suite.coverage_seeds,
+    )
     print(f"report: {report.html}")
     return 1 if summary.failed else 0
 
@@ -132,6 +148,31 @@ def _duration(seconds: float) -> str:
     return f"{minutes // 60} h {minutes % 60:02d} min"
 
 
+def _command(suite: SuiteRuns, args: argparse.Namespace) -> list[str]:
+    """The command line of this study (without --only and --out)."""
+    command = ["polyrl", "benchmark", suite.name, "--budget", suite.budget]
+    return (
+        command
+        + ["--seeds", str(suite.seeds)]
+        + (["--steps", str(args.steps)] if args.steps else [])
+    )
+
+
+def _reproduce(suite: SuiteRuns, args: argparse.Namespace):
+    """The command that trains one run of the study again, into a study folder of its own
+    (the same seed on the same machine gives the same run)."""
+    names = {r.name for r in suite.runs}
+    out = f"reproduce/{suite.name}-{suite.budget}"
+
+    def command(run) -> str:
+        name = run.path.name
+        if name not in names:  # a run the suite does not define (copied in by hand)
+            return ""
+        return shlex.join([*_command(suite, args), "--only", name, "--out", out])
+
+    return command
+
+
 def _opening(suite: SuiteRuns, args: argparse.Namespace, study: Path):
     """The report's first blocks: which suite, which budget, the command, and in the maze
     the training episodes that found the goal."""
@@ -139,8 +180,7 @@ def _opening(suite: SuiteRuns, args: argparse.Namespace, study: Path):
     from polyrl.report.methods import group_by_method
     from polyrl.report.run_records import load_runs
 
-    command = ["polyrl", "benchmark", suite.name, "--budget", suite.budget]
-    command += ["--seeds", str(suite.seeds)] + (["--steps", str(args.steps)] if args.steps else [])
+    command = _command(suite, args)
 
     def write(doc, out: Path) -> None:
         doc.paragraph(

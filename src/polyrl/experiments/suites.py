@@ -6,16 +6,22 @@ A suite is a set of tasks, the parts of its grid (each a sweep file's ``[base]``
     description = "the sparse MuJoCo tasks of the later PolyRL paper"
     env = ["polyrl/SparseHopper-v0", "polyrl/SparseAnt-v0"]   # an axis of every part
 
-    [budget.small]                 # seeds (0 .. seeds-1), the preset, and [base] values
+    [budget.small]                 # seeds, the preset, and [base] values
     description = "fits a 2-core machine"
-    seeds = 5
+    seeds = 5                      # seeds first_seed .. first_seed + seeds - 1
+    first_seed = 0                 # the default; a tuning study takes others
     preset = "fast"
     steps = 20000
     [budget.small.agent]
     hidden_sizes = [64, 64]
 
+    [coverage]                     # optional: the report measures each strategy alone
+    steps = 20000                  # at each of its settings, for this many steps
+    seeds = 3                      # on each of seeds 0 .. seeds-1
+
     [[part]]                       # DDPG with each strategy
     name = "ddpg"
+    budgets = ["small", "paper"]   # the budgets it runs at (default: every one)
     [part.grid]
     explorer = ["polyrl", "gaussian"]
     agent = ["ddpg"]
@@ -27,7 +33,7 @@ sizes), which override the part's so that one budget sizes every part alike.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -37,10 +43,11 @@ from polyrl.experiments.sweep_file import parse_sweep
 from polyrl.train.config import read_toml
 
 SUITE_DIR = Path(__file__).with_name("suite_files")
-TOP_KEYS = ("description", "env", "budget", "part")
-PART_KEYS = ("name", "base", "grid")
+TOP_KEYS = ("description", "env", "budget", "coverage", "part")
+COVERAGE_KEYS = ("steps", "seeds")
+PART_KEYS = ("name", "budgets", "base", "grid")
 # A budget's own keys; the others are [base] values (loop settings, [agent], [explorer]).
-BUDGET_KEYS = ("description", "seeds", "preset")
+BUDGET_KEYS = ("description", "seeds", "first_seed", "preset")
 SUITE_AXES = ("env", "seed")  # the suite gives these axes; a part's grid may not
 
 
@@ -51,9 +58,12 @@ class SuiteRuns:
     Attributes:
         name, path, description: the suite, its file and its one-line description.
         budget, budget_description: the budget's name and what it says of itself.
-        seeds: seeds per cell (seeds 0 .. seeds-1).
+        seeds: seeds per cell (seeds first_seed .. first_seed + seeds - 1).
+        first_seed: the first of them; a tuning study's are disjoint from a suite's.
         envs: the tasks.
         runs: every run, in a stable order, names unique across the parts.
+        coverage_steps, coverage_seeds: the [coverage] table (0 steps: none), for the
+            report's measure of each strategy alone.
     """
 
     name: str
@@ -62,8 +72,11 @@ class SuiteRuns:
     budget: str
     budget_description: str
     seeds: int
+    first_seed: int
     envs: list[str]
     runs: list[RunPoint]
+    coverage_steps: int = 0
+    coverage_seeds: int = 0
 
 
 def suite_names() -> list[str]:
@@ -109,15 +122,19 @@ def load_suite(
         chosen.get("seeds") if seeds is None else seeds,
         1,
     )
+    first_seed = require_int_at_least(f"{where} first_seed", chosen.get("first_seed", 0), 0)
     overlay = {k: v for k, v in chosen.items() if k not in BUDGET_KEYS}
     if steps is not None:
         overlay["steps"] = require_int_at_least("--steps", steps, 1)
     envs = data.get("env")
     if not isinstance(envs, list) or not envs or not all(isinstance(e, str) for e in envs):
         raise ValueError(f"suite file {str(path)!r}: env must be a non-empty list of task ids")
+    last_seed = first_seed + n_seeds
     runs: dict[str, RunPoint] = {}
     for index, part in enumerate(_parts(data, path)):
         part_where = f"suite file {str(path)!r} part {part.get('name', index + 1)!r}"
+        if budget not in _part_budgets(part, budgets, part_where):
+            continue
         grid = dict(part.get("grid", {}))
         for axis in SUITE_AXES:
             if axis in grid:
@@ -127,12 +144,19 @@ def load_suite(
         sweep = {
             "preset": chosen.get("preset", "fast"),
             "base": _overlay(part.get("base", {}), overlay),
-            "grid": {"env": envs, **grid, "seed": {"start": 0, "stop": n_seeds}},
+            "grid": {"env": envs, **grid, "seed": {"start": first_seed, "stop": last_seed}},
         }
         for run in expand(parse_sweep(sweep, path, part_where)):
             if run.name in runs:
                 raise ValueError(f"{part_where}: run {run.name!r} is also in an earlier part")
             runs[run.name] = run
+    coverage = data.get("coverage", {})
+    for key in coverage:
+        if key not in COVERAGE_KEYS:
+            raise ValueError(
+                f"suite file {str(path)!r} [coverage]: "
+                + unknown_name_message("key", key, COVERAGE_KEYS)
+            )
     return SuiteRuns(
         name=name,
         path=path,
@@ -140,9 +164,32 @@ def load_suite(
         budget=budget,
         budget_description=str(chosen.get("description", "")),
         seeds=n_seeds,
+        first_seed=first_seed,
         envs=list(envs),
         runs=list(runs.values()),
+        coverage_steps=require_int_at_least(
+            f"suite file {str(path)!r} [coverage] steps", coverage.get("steps", 0), 0
+        ),
+        coverage_seeds=require_int_at_least(
+            f"suite file {str(path)!r} [coverage] seeds", coverage.get("seeds", 3), 1
+        ),
     )
+
+
+def select_runs(suite: SuiteRuns, names: list[str]) -> SuiteRuns:
+    """``suite`` with only the runs called ``names`` (to train one run of it again).
+
+    Raises:
+        ValueError: naming the first unknown run with the closest names of the suite.
+    """
+    known = {r.name: r for r in suite.runs}
+    for name in names:
+        if name not in known:
+            raise ValueError(
+                f"suite {suite.name!r} at budget {suite.budget!r}: "
+                + unknown_name_message("run", name, list(known))
+            )
+    return replace(suite, runs=[known[n] for n in dict.fromkeys(names)])
 
 
 def _read(path: Path) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
@@ -169,6 +216,17 @@ def _parts(data: dict[str, Any], path: Path) -> list[dict[str, Any]]:
                     f"suite file {str(path)!r}: " + unknown_name_message("part key", key, PART_KEYS)
                 )
     return parts
+
+
+def _part_budgets(part: dict[str, Any], budgets: dict[str, Any], where: str) -> list[str]:
+    """The budgets a part runs at: its ``budgets`` list, each one of the suite's, or all."""
+    named = part.get("budgets", list(budgets))
+    if not isinstance(named, list) or not all(isinstance(b, str) for b in named):
+        raise ValueError(f"{where}: budgets must be a list of budget names, got {named!r}")
+    for b in named:
+        if b not in budgets:
+            raise ValueError(f"{where}: " + unknown_name_message("budget", b, list(budgets)))
+    return named
 
 
 def _overlay(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:

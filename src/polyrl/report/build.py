@@ -30,7 +30,9 @@ from polyrl.report.outputs import save, write_csv
 from polyrl.report.paper_benchmarks import PAPER_MAX_RETURNS, paper_task
 from polyrl.report.run_identity import conflict_message, distinct_runs
 from polyrl.report.run_records import RunRecord, load_runs
+from polyrl.report.sensitivity_section import sensitivity_section, strategy_coverage
 from polyrl.report.statistics import aggregate, mean_band, probability_of_improvement
+from polyrl.report.suite_aggregate import suite_aggregate_section
 
 
 @dataclass(frozen=True)
@@ -42,6 +44,8 @@ class BuiltReport:
         skipped: (run directory, reason) for each run not reported.
         duplicates: (dropped copy, the run counted in its place).
         conflicts: groups of runs with one config and seed but different results.
+        against_best_baseline: across the tasks (a report of two or more), each PolyRL
+            method's P(method > best baseline) with its 95% CI, (p, low, high).
     """
 
     html: Path
@@ -49,6 +53,7 @@ class BuiltReport:
     skipped: list[tuple[Path, str]]
     duplicates: list[tuple[Path, Path]]
     conflicts: list[list[Path]]
+    against_best_baseline: dict[str, tuple[float, float, float]]
 
 
 def build_report(
@@ -56,12 +61,19 @@ def build_report(
     out: Path,
     *,
     opening: Callable[[Document, Path], None] | None = None,
+    reproduce: Callable[[RunRecord], str] | None = None,
+    coverage_steps: int = 0,
+    coverage_seeds: int = 3,
 ) -> BuiltReport:
     """Write report.md, report.html, PNG figures and CSV data into ``out``.
 
     ``opening(doc, out)``, where given, writes the report's first blocks (and any files
     they show into ``out``) before the per-task sections: what a study is, or the figure a
-    reader wants first.
+    reader wants first. ``reproduce(run)``, where given, is the command line that trains
+    that run again; it fills the command column of runs.csv, one row per run. Where runs
+    of a strategy vary one setting, the sensitivity section shows it; with
+    ``coverage_steps`` > 0 it adds the state coverage of the strategy alone at each value
+    (``coverage_steps`` steps on each of ``coverage_seeds`` seeds).
 
     Raises ValueError when nothing is readable.
     """
@@ -94,7 +106,18 @@ def build_report(
         )
     for task in sorted(by_task):
         _task_section(doc, task, by_task[task], out)
+    coverage, units = (
+        strategy_coverage(by_task, coverage_steps, coverage_seeds)
+        if coverage_steps > 0
+        else ({}, {})
+    )
+    sensitivity_section(
+        doc, by_task, out, coverage, units,
+        coverage_note=f"{coverage_steps} steps on each of {coverage_seeds} seeds",
+    )  # fmt: skip
+    against_best = suite_aggregate_section(doc, by_task, out)
     _paper_section(doc, by_task, out)
+    _runs_table(doc, by_task, out, reproduce)
     doc.heading("Skipped runs")
     if skipped:
         doc.bullets([f"{p}: {reason}" for p, reason in skipped])
@@ -123,6 +146,7 @@ def build_report(
         skipped=skipped,
         duplicates=distinct.duplicates,
         conflicts=distinct.conflicts,
+        against_best_baseline=against_best,
     )
 
 
@@ -262,6 +286,28 @@ def _interpretation(doc: Document, aggs: dict) -> None:
     )
     doc.paragraph("What the data can and cannot support:")
     doc.bullets(notes)
+
+
+def _runs_table(
+    doc: Document,
+    by_task: dict[str, list[RunRecord]],
+    out: Path,
+    reproduce: Callable[[RunRecord], str] | None,
+) -> None:
+    rows = [
+        [task, label, r.seed, r.final_return, r.max_return, r.budget, r.path.name,
+         reproduce(r) if reproduce is not None else ""]
+        for task in sorted(by_task)
+        for label, rs in sorted(group_by_method(by_task[task]).items())
+        for r in sorted(rs, key=lambda r: r.seed)
+    ]  # fmt: skip
+    write_csv(
+        out / "runs.csv",
+        ["task", "method", "seed", "final_return", "max_return", "env_steps", "run", "command"],
+        rows,
+    )
+    where = " and the command that trains it again" if reproduce is not None else ""
+    doc.paragraph(f"Every run, its final and best evaluation return{where}: runs.csv.")
 
 
 def _paper_section(doc: Document, by_task: dict, out: Path) -> None:

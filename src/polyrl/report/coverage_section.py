@@ -137,6 +137,16 @@ def goal_episodes_section(doc: Document, out: Path, task: str, methods: dict) ->
         )
 
 
+def coverage_measure(task: str, positions: np.ndarray) -> tuple[float, str]:
+    """The coverage of ``positions`` (T, 2) on ``task`` and its unit: the free cells visited
+    in the maze, else the area of the AREA_CELL-side cells the position passed through."""
+    maze = task_maze(task)
+    if maze is not None:
+        free = int((~maze.layout.walls).sum())
+        return float(_free_cells_visited(positions)), f"free cells visited (of {free})"
+    return float(visited_area(positions, AREA_CELL)), f"area visited ({AREA_CELL:g}-side cells)"
+
+
 def _free_cells_visited(positions: np.ndarray) -> int:
     return int(np.unique(np.floor(positions).astype(np.int64), axis=0).shape[0])
 

@@ -16,7 +16,7 @@ def group_by_method(runs: list[RunRecord]) -> dict[str, list[RunRecord]]:
         pairs[r.label].append(r)
     methods: dict[str, list[RunRecord]] = defaultdict(list)
     for label, rs in pairs.items():
-        settings = [_settings(r) for r in rs]
+        settings = [setting_items(r) for r in rs]
         varying = sorted(
             k for k in set().union(*settings) if len({repr(s.get(k)) for s in settings}) > 1
         )
@@ -35,8 +35,9 @@ def is_polyrl(run: RunRecord) -> bool:
     return run.explorer == "warmup" and str(inner).startswith("polyrl")
 
 
-def _settings(run: RunRecord) -> dict[str, object]:
-    """Every setting of a run but its seed, as flat ``section.key`` entries."""
+def setting_items(run: RunRecord) -> dict[str, object]:
+    """Every setting of a run but its seed, as flat ``section.key`` entries (the
+    ``env_kwargs`` one per keyword: ``loop.env_kwargs.NAME``)."""
     out = {}
     for section, values in run.config.items():
         if not isinstance(values, dict):

@@ -35,6 +35,9 @@ class RunRecord:
     eval_steps: np.ndarray  # (K,) env steps of the evaluations
     eval_returns: np.ndarray  # (K,) mean evaluation return at each
     results: str  # digest of metrics.csv without its timing columns (run_identity)
+    # Mean return of the training episodes over the whole run (nan if none ended): in a
+    # sparse task, how much reward exploration found.
+    training_return: float = math.nan
     # The last metrics row's accounting columns (polyrl.train.run_dir.ACCOUNTING_COLUMNS):
     # None where a run's metrics.csv predates them or leaves one blank.
     accounting: dict[str, float | None] = field(default_factory=dict)
@@ -127,11 +130,18 @@ def _read_run(d: Path) -> tuple[RunRecord | None, str]:
     except (OSError, ValueError, KeyError) as err:
         return None, f"unreadable config.json or metrics.csv ({err})"
     steps, returns = [], []
+    episodes, episode_return, previous = 0, 0.0, 0
     for row in rows:
         value = row.get("eval_return", "")
         if value not in ("", "nan") and math.isfinite(float(value)):
             steps.append(int(float(row["env_step"])))
             returns.append(float(value))
+        # A row's train_return is the mean over the episodes ended in its interval.
+        count = int(float(row.get("episode") or previous))
+        ended, previous = count - previous, count
+        mean = row.get("train_return", "")
+        if ended > 0 and mean not in ("", "nan"):
+            episodes, episode_return = episodes + ended, episode_return + float(mean) * ended
     if not steps:
         return None, "no evaluation in metrics.csv"
     return RunRecord(
@@ -144,6 +154,7 @@ def _read_run(d: Path) -> tuple[RunRecord | None, str]:
         eval_steps=np.asarray(steps),
         eval_returns=np.asarray(returns),
         results=results_digest(rows),
+        training_return=episode_return / episodes if episodes else math.nan,
         accounting={c: _number(rows[-1].get(c)) for c in ACCOUNTING_COLUMNS},
     ), ""
 

@@ -1,0 +1,174 @@
+"""A study's report from real small runs: the across-task aggregates, the sensitivity
+section and its tuning rule, and the per-run table; checked against independent sums."""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from polyrl.report.build import build_report
+from polyrl.report.sensitivity_section import SensitivityPoint, choose
+from polyrl.train.config import resolve_config
+from polyrl.train.launch import start_run
+from polyrl.train.presets import get_preset
+
+LOOP = {
+    "steps": 300,
+    "eval_every": 150,
+    "eval_episodes": 1,
+    "eval_max_steps": 40,
+    "log_every": 100,
+    "checkpoint_every": 300,
+    "learning_starts": 50,
+    "train_every": 50,
+}
+TASKS = ("Pendulum-v1", "MountainCarContinuous-v0")
+SIGMAS = (0.05, 0.4)
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    """On two tasks, 2 seeds each of: DDPG with pink noise; DDPG with Gaussian noise at
+    two σ (a sensitivity sweep); and PolyRL-2021 with DDPG."""
+    root = tmp_path_factory.mktemp("study")
+    for task in TASKS:
+        for seed in (0, 1):
+            points = [("pink", {}), ("polyrl-2021", {})]
+            points += [("gaussian", {"sigma": s}) for s in SIGMAS]
+            for explorer, params in points:
+                layers = {
+                    "loop": {**LOOP, "env": task, "explorer": explorer, "seed": seed},
+                    "agent": {"hidden_sizes": (16, 16), "batch_size": 16},
+                    "explorer": params,
+                }
+                name = f"{task}-{explorer}-{params.get('sigma', '')}-{seed}"
+                start_run(resolve_config(get_preset("fast"), layers), root / name, progress=False)
+    return root
+
+
+def read_csv(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def finals(runs_csv, task, method):
+    return np.array(
+        [float(r["final_return"]) for r in runs_csv if r["task"] == task and r["method"] == method]
+    )
+
+
+@pytest.fixture(scope="module")
+def report(study, tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    built = build_report([study], out, reproduce=lambda run: f"train {run.path.name} again")
+    return out, built
+
+
+def test_runs_csv_has_one_row_per_run_with_its_command(report, study):
+    out, _ = report
+    rows = read_csv(out / "runs.csv")
+    assert len(rows) == len(TASKS) * 2 * 4
+    assert {r["command"] for r in rows} == {f"train {d.name} again" for d in study.iterdir()}
+    for r in rows:  # the final return is the run's own last evaluation
+        metrics = read_csv(study / r["run"] / "metrics.csv")
+        evals = [float(m["eval_return"]) for m in metrics if m["eval_return"] not in ("", "nan")]
+        assert float(r["final_return"]) == evals[-1] and float(r["max_return"]) == max(evals)
+
+
+def test_normalized_scores_and_their_iqm_match_an_independent_computation(report):
+    out, _ = report
+    rows = read_csv(out / "runs.csv")
+    ranges = {r["task"]: r for r in read_csv(out / "normalization.csv")}
+    aggregate = {r["method"]: r for r in read_csv(out / "aggregate_normalized_scores.csv")}
+    assert set(aggregate) == {
+        "pink + ddpg",
+        "polyrl-2021 + ddpg",
+        "gaussian + ddpg (sigma=0.05)",
+        "gaussian + ddpg (sigma=0.4)",
+    }
+    for task in TASKS:
+        every = np.array([float(r["final_return"]) for r in rows if r["task"] == task])
+        assert float(ranges[task]["lowest_final_return"]) == every.min()
+        assert float(ranges[task]["highest_final_return"]) == every.max()
+    for method, row in aggregate.items():
+        scores = []
+        for task in TASKS:
+            lo, hi = (
+                float(ranges[task][k]) for k in ("lowest_final_return", "highest_final_return")
+            )
+            scores += list((finals(rows, task, method) - lo) / (hi - lo))
+        # The IQM of 4 scores (2 seeds x 2 tasks) is the mean of the middle two: scipy's
+        # 25% trimmed mean. A point estimate: exact to float rounding.
+        assert float(row["iqm"]) == pytest.approx(stats.trim_mean(scores, 0.25), abs=1e-12)
+        assert float(row["mean"]) == pytest.approx(np.mean(scores), abs=1e-12)
+        assert float(row["iqm_ci_low"]) <= float(row["iqm"]) <= float(row["iqm_ci_high"])
+    profile = [
+        r for r in read_csv(out / "performance_profiles.csv") if r["method"] == "pink + ddpg"
+    ]
+    assert len(profile) == 101 and float(profile[0]["fraction_above"]) <= 1.0
+    assert all(
+        float(a["fraction_above"]) >= float(b["fraction_above"])
+        for a, b in itertools.pairwise(profile)
+    )
+
+
+def test_polyrl_is_compared_with_the_best_baseline_by_normalized_iqm(report):
+    out, built = report
+    aggregate = {
+        r["method"]: float(r["iqm"]) for r in read_csv(out / "aggregate_normalized_scores.csv")
+    }
+    baselines = {m: v for m, v in aggregate.items() if not m.startswith("polyrl")}
+    best = max(baselines, key=baselines.get)
+    (row,) = read_csv(out / "probability_of_improvement_over_best_baseline.csv")
+    assert row["polyrl_method"] == "polyrl-2021 + ddpg" and row["best_baseline"] == best
+    p, low, high = built.against_best_baseline["polyrl-2021 + ddpg"]
+    assert float(row["p"]) == p and 0.0 <= low <= p <= high <= 1.0
+    # Independently: P(X > Y) + 0.5 P(X = Y) over the pairs of each task, averaged.
+    rows = read_csv(out / "runs.csv")
+    per_task = []
+    for task in TASKS:
+        x, y = finals(rows, task, "polyrl-2021 + ddpg"), finals(rows, task, best)
+        per_task.append(np.mean([(a > b) + 0.5 * (a == b) for a in x for b in y]))
+    assert p == pytest.approx(np.mean(per_task), abs=1e-12)
+    md = (out / "report.md").read_text()
+    assert "## Across the tasks" in md and "aggregate_normalized_scores.png" in md
+
+
+def test_the_sensitivity_section_picks_the_best_sigma_per_task(report):
+    out, _ = report
+    rows = read_csv(out / "sensitivity.csv")
+    assert {r["method"] for r in rows} == {"gaussian + ddpg"}  # the only varied setting
+    assert {r["setting"] for r in rows} == {"explorer.sigma"}
+    runs = read_csv(out / "runs.csv")
+    for task in TASKS:
+        mine = {float(r["value"]): r for r in rows if r["task"] == task}
+        assert set(mine) == set(SIGMAS)
+        means = {s: finals(runs, task, f"gaussian + ddpg (sigma={s})").mean() for s in SIGMAS}
+        for s in SIGMAS:
+            assert float(mine[s]["final_return_mean"]) == pytest.approx(means[s], abs=1e-9)
+        chosen = [s for s in SIGMAS if mine[s]["chosen"] == "True"]
+        # Pendulum's returns are continuous: two seeds' means do not tie.
+        assert len(chosen) == 1 and chosen[0] == max(means, key=means.get)
+    assert (out / "Pendulum-v1_sensitivity.png").stat().st_size > 10_000
+
+
+def point(value, final, training):
+    return SensitivityPoint(value, 2, final, final, final, training, None)
+
+
+def test_the_tuning_rule_breaks_ties_by_training_return_then_the_default():
+    # The highest mean final return wins outright.
+    assert choose([point(0.1, 1.0, 0.0), point(0.2, 2.0, 0.0)], default=0.1) == 0.2
+    # Tied final returns (a sparse task nobody solved): the reward found in training.
+    assert choose([point(0.1, 0.0, 0.3), point(0.2, 0.0, 0.5)], default=0.1) == 0.2
+    # Tied on both: the strategy's default where it was tried, else the smallest value.
+    tied = [point(0.05, 0.0, 0.0), point(0.1, 0.0, 0.0), point(0.2, 0.0, 0.0)]
+    assert choose(tied, default=0.1) == 0.1
+    assert choose(tied, default=0.3) == 0.05
+    # No training episode ended (nan) ranks below any that did.
+    assert choose([point(0.1, 0.0, math.nan), point(0.2, 0.0, 0.0)], default=0.1) == 0.2
