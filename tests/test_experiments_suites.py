@@ -201,6 +201,34 @@ def test_a_part_may_run_at_some_budgets_only_and_seeds_may_start_elsewhere(tmp_p
 def test_select_runs_keeps_the_named_runs_and_refuses_an_unknown_one():
     suite = load_suite("navigation", seeds=2)
     name = suite.runs[3].name
-    assert [r.name for r in suites.select_runs(suite, [name, name]).runs] == [name]
+    chosen = suites.select_runs(suite, [name, name])
+    assert [r.name for r in chosen.runs] == [name] and chosen.envs == ["polyrl/Maze2D-v0"]
+    sparse = load_suite("sparse")
+    hopper = [r.name for r in sparse.runs if r.config.loop.env == "polyrl/SparseHopper-v0"]
+    assert suites.select_runs(sparse, hopper).envs == ["polyrl/SparseHopper-v0"]
     with pytest.raises(ValueError, match=r"unknown run .*; did you mean"):
         suites.select_runs(suite, [name + "x"])
+
+
+@pytest.mark.parametrize("name", ["dense", "sparse", "navigation"])
+def test_small_budgets_take_values_the_tuning_study_tried_and_paper_budgets_the_defaults(name):
+    tried = Counter()
+    for r in load_suite("sensitivity-sparse").runs:
+        tried[(r.config.loop.explorer, r.config.explorer[SCALE[r.config.loop.explorer]])] += 1
+    small = {}
+    for r in load_suite(name, "small").runs:
+        if r.config.loop.explorer in SCALE:
+            small.setdefault(r.config.loop.explorer, set()).add(
+                r.config.explorer[SCALE[r.config.loop.explorer]]
+            )
+        elif r.config.explorer.get("strategy") == "polyrl-2021":  # SAC's PolyRL warm-up
+            assert r.config.explorer["params"]["angle_mean"] in {
+                v for (s, v) in tried if s == "polyrl-2021"
+            }
+    assert set(small) == set(SCALE)
+    for strategy, values in small.items():
+        (value,) = values  # one value per strategy, on every task and seed
+        assert (strategy, value) in tried
+    paper = load_suite(name, "paper")
+    b0 = {r.config.explorer["step_size"] for r in paper.runs if r.config.loop.explorer == "polyrl"}
+    assert b0 == {0.0004}  # the paper's own

@@ -189,7 +189,9 @@ def select_runs(suite: SuiteRuns, names: list[str]) -> SuiteRuns:
                 f"suite {suite.name!r} at budget {suite.budget!r}: "
                 + unknown_name_message("run", name, list(known))
             )
-    return replace(suite, runs=[known[n] for n in dict.fromkeys(names)])
+    runs = [known[n] for n in dict.fromkeys(names)]
+    envs = [e for e in suite.envs if any(r.config.loop.env == e for r in runs)]
+    return replace(suite, runs=runs, envs=envs)
 
 
 def _read(path: Path) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:

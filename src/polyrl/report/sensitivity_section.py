@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -236,6 +237,8 @@ def _figure(task: str, curves: list[Sensitivity], coverage_unit: str | None):
         chosen = next(p for p in c.points if p.value == c.chosen)
         ax.plot([chosen.value], [chosen.final_mean], marker="*", markersize=14, color="black")
         ax.set_xscale("log")
+        # Log axes label their minor ticks too, which overlap over one decade.
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set(xlabel=c.setting.rpartition(".")[2], title=c.method)
         if ax is axes[0][0]:
             ax.set_ylabel("final return")
