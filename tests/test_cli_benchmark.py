@@ -27,8 +27,9 @@ def test_dry_run_lists_the_sparse_suite_and_estimates_from_timed_runs(tmp_path, 
     assert all(float(sps.replace(",", "")) > 0 for _, _, sps in rates)
     wall = re.search(r"estimated wall time: (?:(\d+) h )?(\d+) min with 2 run\(s\)", printed)
     assert wall is not None
-    # 140 runs of 30,000 steps on two workers cannot take less than an hour here.
-    assert int(wall.group(1) or 0) >= 1
+    # 140 runs of 30,000 steps on two workers: 70 of them took over 40 min on a quiet
+    # 2-core machine (docs/results.md), so half an hour is a safe floor for all 140.
+    assert 60 * int(wall.group(1) or 0) + int(wall.group(2)) >= 30
     assert not out.exists()
 
 
