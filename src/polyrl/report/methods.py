@@ -17,8 +17,11 @@ def group_by_method(runs: list[RunRecord]) -> dict[str, list[RunRecord]]:
     methods: dict[str, list[RunRecord]] = defaultdict(list)
     for label, rs in pairs.items():
         settings = [setting_items(r) for r in rs]
-        varying = sorted(
-            k for k in set().union(*settings) if len({repr(s.get(k)) for s in settings}) > 1
+        varying = _telling_keys(
+            settings,
+            sorted(
+                k for k in set().union(*settings) if len({repr(s.get(k)) for s in settings}) > 1
+            ),
         )
         for r, s in zip(rs, settings, strict=True):
             extra = ", ".join(f"{k.rpartition('.')[2]}={s.get(k)}" for k in varying)
@@ -48,3 +51,19 @@ def setting_items(run: RunRecord) -> dict[str, object]:
             elif (section, k) != ("loop", "seed"):
                 out[f"{section}.{k}"] = v
     return out
+
+
+def _telling_keys(settings: list[dict[str, object]], varying: list[str]) -> list[str]:
+    """The varying settings that name the methods apart: one that varies only with the
+    others (a warm-up's parameter table that goes with its strategy, say) adds nothing
+    to a label and is dropped; tables go first, so that a plain value names the method."""
+
+    def groups(keys: list[str]) -> int:
+        return len({tuple(repr(s.get(k)) for k in keys) for s in settings})
+
+    keys = list(varying)
+    for key in sorted(varying, key=lambda k: (not isinstance(settings[0].get(k), dict), k)):
+        rest = [k for k in keys if k != key]
+        if rest and groups(rest) == groups(keys):
+            keys = rest
+    return keys

@@ -158,8 +158,11 @@ def suite_aggregate_section(
     )
     colours = {m: s["color"] for m, s in method_styles(list(scores)).items()}
     fig, _ = plot_utils.plot_interval_estimates(
-        point, ci, list(METRICS), algorithms=methods, colors=colours, xlabel="normalized score"
-    )
+        point, ci, list(METRICS), algorithms=methods, colors=colours, xlabel="normalized score",
+        subfigure_width=4.5, max_ticks=3,
+    )  # fmt: skip
+    # rliable sizes the figure for short names; make room for the method labels.
+    fig.tight_layout()
     save(fig, out / "aggregate_normalized_scores.png")
     doc.figure(
         out / "aggregate_normalized_scores.png",
