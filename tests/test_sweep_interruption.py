@@ -17,8 +17,8 @@ from polyrl.experiments.store import SweepStore
 SWEEP = """
 preset = "fast"
 [base]
-steps = 6000
-eval_every = 6000
+steps = 20000
+eval_every = 20000
 eval_episodes = 1
 eval_max_steps = 50
 log_every = 100
@@ -56,7 +56,7 @@ def test_ctrl_c_interrupts_the_sweeps_run_and_a_rerun_resumes_it(tmp_path, capsy
 
     status = json.loads((run / "status.json").read_text())
     assert status["state"] == "interrupted" and status["signal"] == "SIGINT"
-    assert 0 < status["env_step"] < 6000
+    assert 0 < status["env_step"] < 20000
     assert [s.state for s in store.states()] == ["interrupted"]
     kept = (run / "metrics.csv").read_text().splitlines()
 
@@ -64,7 +64,7 @@ def test_ctrl_c_interrupts_the_sweeps_run_and_a_rerun_resumes_it(tmp_path, capsy
     assert "1 interrupted of 1 runs" in capsys.readouterr().out
     assert main(["sweep", str(path), "--out", str(out), "--no-progress"]) == 0
     [state] = store.states()
-    assert state.state == "completed" and state.env_step == 6000
+    assert state.state == "completed" and state.env_step == 20000
     rows = (run / "metrics.csv").read_text().splitlines()
     assert rows[: len(kept)] == kept  # resumed from its checkpoint, not started over
-    assert [int(r.split(",")[0]) for r in rows[1:]] == list(range(100, 6001, 100))
+    assert [int(r.split(",")[0]) for r in rows[1:]] == list(range(100, 20001, 100))
