@@ -68,6 +68,10 @@ def test_inline_tables_name_them_too(tmp_path) -> None:
         ("[explorer]\nname = 3\n", "[explorer] name must be a explorer name (a string), got 3"),
         ('[explorer]\nname = "gausian"\n', "unknown explorer 'gausian'; did you mean 'gaussian'"),
         ('[agent]\nname = "td3"\nnmae = 1\n', "unknown [agent] key 'nmae'; did you mean 'name'"),
+        (
+            "[explorer.gaussian]\nsgima = 0.4\n",
+            "unknown [explorer.gaussian] key 'sgima'; did you mean 'sigma'",
+        ),
     ],
 )
 def test_a_bad_name_is_refused_in_one_line(tmp_path, capsys, text, message) -> None:
@@ -91,6 +95,49 @@ def test_a_sweep_base_names_its_strategy_in_its_table(tmp_path) -> None:
     for run in runs:
         assert (run.config.loop.agent, run.config.loop.explorer) == ("td3", "gaussian")
         assert run.config.explorer == {"sigma": 0.3}
+
+
+# Each strategy's own values, under its name, in one file.
+PER_STRATEGY = """
+env = "Pendulum-v1"
+steps = 300
+[explorer.gaussian]
+sigma = 0.4
+[explorer.ou]
+sigma = 0.6
+[explorer.warmup.params.polyrl-2021]
+angle_mean = 0.07
+"""
+
+
+def test_a_strategys_own_table_applies_to_it_alone(tmp_path) -> None:
+    path = tmp_path / "run.toml"
+    path.write_text(PER_STRATEGY)
+    values = load_toml(path)
+
+    def resolved(explorer: str, **cli: object):
+        given = {"loop": {"explorer": explorer}, "explorer": cli}
+        return resolve_config(get_preset("fast"), values, given).explorer
+
+    assert (resolved("gaussian")["sigma"], resolved("ou")["sigma"]) == (0.4, 0.6)
+    pink_default = resolve_config(get_preset("fast"), {"loop": {"explorer": "pink"}}).explorer
+    assert resolved("pink") == pink_default  # no table of its own: the others' do not apply
+    assert resolved("ou", sigma=0.9)["sigma"] == 0.9  # the command line is the layer above
+    # A warm-up keeps its own strategy's table of parameters, and only that one.
+    assert resolved("warmup", strategy="polyrl-2021")["params"] == {"angle_mean": 0.07}
+    assert resolved("warmup", strategy="uniform")["params"] == {}
+
+
+def test_a_sweep_gives_each_strategy_of_its_grid_its_own_value(tmp_path) -> None:
+    path = tmp_path / "sweep.toml"
+    path.write_text(
+        '[base]\nenv = "Pendulum-v1"\nsteps = 300\n'
+        "[base.explorer.gaussian]\nsigma = 0.4\n[base.explorer.pink]\nsigma = 0.3\n"
+        '[grid]\nexplorer = ["gaussian", "pink", "ou"]\n'
+    )
+    sigma = {r.config.loop.explorer: r.config.explorer["sigma"] for r in expand(load_sweep(path))}
+    ou_default = resolve_config(get_preset("fast"), {"loop": {"explorer": "ou"}}).explorer
+    assert sigma == {"gaussian": 0.4, "pink": 0.3, "ou": ou_default["sigma"]}
 
 
 def test_the_readme_example_config_file_trains(tmp_path, capsys) -> None:

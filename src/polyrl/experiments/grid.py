@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from polyrl.experiments.sweep_file import SweepSpec
+from polyrl.explore.base import strategy_values
 from polyrl.train.config import (
     LoopConfig,
     TrainConfig,
@@ -62,7 +63,9 @@ def expand(spec: SweepSpec) -> list[RunPoint]:
         applies = _applicable(point, agent, explorer)
         sections["agent"] = {k: v for k, v in sections["agent"].items() if _has_agent(agent, k)}
         sections["explorer"] = {
-            k: v for k, v in sections["explorer"].items() if _has_param(explorer, k)
+            k: v
+            for k, v in strategy_values(sections["explorer"], explorer).items()
+            if _has_param(explorer, k)
         }
         if is_external(agent):  # what SB3 cannot take does not apply to its points
             loop_keys, agent_keys = inexpressible(agent)

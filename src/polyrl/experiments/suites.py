@@ -14,6 +14,8 @@ A suite is a set of tasks, the parts of its grid (each a sweep file's ``[base]``
     steps = 20000
     [budget.small.agent]
     hidden_sizes = [64, 64]
+    [budget.small.explorer.gaussian]   # a strategy's own values at this budget
+    sigma = 0.4
 
     [coverage]                     # optional: the report measures each strategy alone
     steps = 20000                  # at each of its settings, for this many steps

@@ -6,6 +6,8 @@
     steps = 20000
     [base.agent]
     batch_size = 64
+    [base.explorer.pink]                  # one strategy's own values, beside the others'
+    sigma = 0.3
 
     [grid]                                # the axes; every combination is one run
     env = ["Hopper-v5", "Swimmer-v5"]

@@ -137,6 +137,26 @@ def explorer_names() -> list[str]:
     return sorted(_REGISTRY)
 
 
+def is_strategy_table(key: str, value: Any) -> bool:
+    """Whether ``key = value`` of an [explorer] table is a table of one strategy's own
+    values (``[explorer.gaussian]``) rather than a parameter."""
+    return key in _REGISTRY and isinstance(value, dict)
+
+
+def strategy_values(values: dict[str, Any], name: str) -> dict[str, Any]:
+    """The values of an [explorer] table that strategy ``name`` takes.
+
+    Such a table holds parameters (``sigma = 0.3``) and, under a strategy's name, tables
+    of that strategy's own values (``[explorer.gaussian] sigma = 0.4``), so that one file
+    gives each strategy of a grid its own setting. The result is the plain values with
+    ``name``'s table on top, the other strategies' tables left out; a preset's explorer
+    values, all tables, go through it alike.
+    """
+    plain = {k: v for k, v in values.items() if not is_strategy_table(k, v)}
+    own = values.get(name)
+    return {**plain, **own} if is_strategy_table(name, own) else plain
+
+
 def params_class(name: str) -> type[StrategyParams]:
     """The dataclass that declares strategy ``name``'s parameters."""
     return _registered(name).params

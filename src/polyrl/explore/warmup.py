@@ -16,7 +16,13 @@ from typing import Any
 import numpy as np
 
 from polyrl.checks import require_choice
-from polyrl.explore.base import Strategy, explorer_names, make_explorer, register
+from polyrl.explore.base import (
+    Strategy,
+    explorer_names,
+    make_explorer,
+    register,
+    strategy_values,
+)
 from polyrl.explore.params import StrategyParams, setting
 
 
@@ -24,12 +30,19 @@ from polyrl.explore.params import StrategyParams, setting
 class WarmupParams(StrategyParams):
     strategy: str = setting("polyrl-2021", "the warm-up strategy (uniform is SAC's own warm-up)")
     steps: int = setting(10_000, "warm-up length per env", unit="env steps", low=0)
-    params: dict[str, Any] = setting({}, "the warm-up strategy's own parameters (a table)")
+    params: dict[str, Any] = setting(
+        {},
+        "the warm-up strategy's own parameters (a table; a table under a strategy's name "
+        "holds that strategy's alone)",
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
         options = [n for n in explorer_names() if n != "warmup"]
         require_choice("warm-up strategy", self.strategy, options)
+        # One file can give each warm-up strategy of a grid its own values; the run keeps
+        # those of its own strategy only (explore.base.strategy_values).
+        object.__setattr__(self, "params", strategy_values(self.params, self.strategy))
 
 
 @register("warmup", WarmupParams)

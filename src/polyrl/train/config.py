@@ -20,6 +20,8 @@ chooses the learner or the strategy (``split_sections``):
     [explorer]
     name = "polyrl"         # the same as a top-level explorer = "polyrl"
     persistence_length = 0.04
+    [explorer.gaussian]     # values for that strategy alone, should the run use it
+    sigma = 0.4
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ from polyrl.checks import (
 )
 from polyrl.envs.kwargs import check_env_kwargs_values
 from polyrl.explore import explorer_names
-from polyrl.explore.base import make_params, params_class
+from polyrl.explore.base import is_strategy_table, make_params, params_class, strategy_values
 from polyrl.explore.gsde import GSDE_AGENT, gsde_refusal
 from polyrl.explore.params import defaults, help_line
 from polyrl.train import external_learners as external
@@ -252,7 +254,8 @@ def resolve_config(
     A preset's agent values apply where the chosen learner has that field (a preset
     serves every learner), its explorer values are per strategy name; the file's and
     command line's values must exist for the chosen learner and strategy (an SB3 one's
-    default: ``external_learners.DEFAULT_EXPLORERS``).
+    default: ``external_learners.DEFAULT_EXPLORERS``), except in a table of another
+    strategy's own values (``[explorer.gaussian]``, ``explore.base.strategy_values``).
     """
     given = merge_layers({}, file_values, cli_values)
     loop = {**current_loop_names(preset.get("loop", {})), **given["loop"]}
@@ -262,12 +265,14 @@ def resolve_config(
     fields = agent_fields(loop_config.agent)
     params = explorer_params(loop_config.explorer)
     agent = {k: v for k, v in preset.get("agent", {}).items() if k in fields}
-    explorer = {
-        k: v
-        for k, v in preset.get("explorer", {}).get(loop_config.explorer, {}).items()
-        if k in params
-    }
-    return build_config(loop, {**agent, **given["agent"]}, {**explorer, **given["explorer"]})
+    strategy = loop_config.explorer
+    preset_explorer = strategy_values(preset.get("explorer", {}), strategy)
+    explorer = {k: v for k, v in preset_explorer.items() if k in params}
+    # Layer by layer, so that a file's [explorer.NAME] table is overridden by a plain
+    # value on the command line (the layer above), as every other value is.
+    for layer in (file_values, cli_values):
+        explorer.update(strategy_values((layer or {}).get("explorer", {}), strategy))
+    return build_config(loop, {**agent, **given["agent"]}, explorer)
 
 
 def merge_layers(*layers: dict[str, dict[str, Any]] | None) -> dict[str, dict[str, Any]]:
@@ -322,8 +327,10 @@ def split_sections(data: dict[str, Any], where: str) -> dict[str, dict[str, Any]
                 sections["loop"][key] = name
             sections[key].update(table)
             valid = agent_keys if key == "agent" else explorer_keys
-            for sub in table:
-                if sub not in valid:
+            for sub, sub_value in table.items():
+                if key == "explorer" and is_strategy_table(sub, sub_value):
+                    _check_strategy_table(sub, sub_value, where)
+                elif sub not in valid:
                     raise ValueError(
                         f"{where}: " + unknown_name_message(f"[{key}] key", sub, [*valid, "name"])
                     )
@@ -341,6 +348,16 @@ def split_sections(data: dict[str, Any], where: str) -> dict[str, dict[str, Any]
 @cache
 def _all_agent_fields() -> tuple[str, ...]:
     return tuple(sorted({f for a in learner_names() for f in agent_fields(a)}))
+
+
+def _check_strategy_table(name: str, table: dict[str, Any], where: str) -> None:
+    """Every key of an [explorer.NAME] table is a parameter of strategy ``name``."""
+    params = list(explorer_params(name))
+    for key in table:
+        if key not in params:
+            raise ValueError(
+                f"{where}: " + unknown_name_message(f"[explorer.{name}] key", key, params)
+            )
 
 
 @cache
