@@ -172,3 +172,16 @@ def test_the_tuning_rule_breaks_ties_by_training_return_then_the_default():
     assert choose(tied, default=0.3) == 0.05
     # No training episode ended (nan) ranks below any that did.
     assert choose([point(0.1, 0.0, math.nan), point(0.2, 0.0, 0.0)], default=0.1) == 0.2
+
+
+def test_a_run_record_counts_the_training_episodes_that_ended(study):
+    from polyrl.report.run_records import load_runs
+
+    records, skipped = load_runs([study])
+    assert not skipped and len(records) == len(TASKS) * 2 * 4
+    for record in records:
+        last = read_csv(record.path / "metrics.csv")[-1]
+        # metrics.csv's episode column counts every ended episode; a 300-step run ends
+        # one 200-step Pendulum episode and no 999-step MountainCar one.
+        assert record.training_episodes == int(float(last["episode"]))
+        assert record.training_episodes == (1 if record.env == "Pendulum-v1" else 0)

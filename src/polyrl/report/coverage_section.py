@@ -12,7 +12,6 @@ Two measures, each stated with what it is:
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import matplotlib
@@ -28,6 +27,7 @@ from polyrl.report.action_maps import broken_at_jumps
 from polyrl.report.document import Document
 from polyrl.report.exploration_section import task_maze
 from polyrl.report.outputs import save, write_csv
+from polyrl.report.run_records import RunRecord
 from polyrl.report.style import method_styles
 
 AREA_CELL = 0.05  # side of an area cell, position units (0.05 maze cells)
@@ -95,14 +95,18 @@ def state_coverage_section(
     doc.bullets(_coverage_statements(measure, unit))
 
 
-def goal_episodes_section(doc: Document, out: Path, task: str, methods: dict) -> None:
+def goal_episodes_section(
+    doc: Document, out: Path, task: str, methods: dict[str, list[RunRecord]]
+) -> None:
     """In the maze: training episodes that reached the goal, per method (label -> runs)."""
     if task_maze(task) is None:
         return
     slug = task.replace("/", "_")
     rows, table = [], []
     for label, runs in sorted(methods.items()):
-        counts = [_goal_episodes(r.path / "metrics.csv") for r in runs]
+        # The maze rewards 1 for the goal and nothing else: an episode's return is
+        # whether it reached the goal, so their sum counts the goal episodes.
+        counts = [(r.training_episodes, _goal_count(r)) for r in runs]
         for r, (episodes, reached) in zip(runs, counts, strict=True):
             rows.append([label, r.seed, episodes, reached])
         found = sum(1 for _, reached in counts if reached > 0)
@@ -181,19 +185,11 @@ def _coverage_statements(measure: dict[str, list[float]], unit: str) -> list[str
     return notes
 
 
-def _goal_episodes(metrics: Path) -> tuple[int, int]:
-    """(training episodes, those that reached the goal) from a maze run's metrics.csv."""
-    with open(metrics, encoding="utf-8") as f:
-        rows = list(csv.DictReader(f))
-    episodes, reached, previous = 0, 0.0, 0
-    for row in rows:
-        count = int(float(row["episode"]))
-        ended, previous = count - previous, count
-        value = row.get("train_return", "")
-        if ended > 0 and value not in ("", "nan"):
-            reached += float(value) * ended  # the row's mean return over its episodes
-        episodes = count
-    return episodes, round(reached)
+def _goal_count(run: RunRecord) -> int:
+    """The training episodes of a maze run that reached the goal."""
+    if not run.training_episodes:
+        return 0
+    return round(run.training_return * run.training_episodes)
 
 
 def _bars(title: str, values: dict[str, list[float]], ylabel: str) -> Figure:

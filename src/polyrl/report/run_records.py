@@ -38,6 +38,7 @@ class RunRecord:
     # Mean return of the training episodes over the whole run (nan if none ended): in a
     # sparse task, how much reward exploration found.
     training_return: float = math.nan
+    training_episodes: int = 0  # the training episodes that ended, over the whole run
     # The last metrics row's accounting columns (polyrl.train.run_dir.ACCOUNTING_COLUMNS):
     # None where a run's metrics.csv predates them or leaves one blank.
     accounting: dict[str, float | None] = field(default_factory=dict)
@@ -155,6 +156,7 @@ def _read_run(d: Path) -> tuple[RunRecord | None, str]:
         eval_returns=np.asarray(returns),
         results=results_digest(rows),
         training_return=episode_return / episodes if episodes else math.nan,
+        training_episodes=episodes,
         accounting={c: _number(rows[-1].get(c)) for c in ACCOUNTING_COLUMNS},
     ), ""
 
