@@ -185,3 +185,39 @@ def test_a_run_record_counts_the_training_episodes_that_ended(study):
         # one 200-step Pendulum episode and no 999-step MountainCar one.
         assert record.training_episodes == int(float(last["episode"]))
         assert record.training_episodes == (1 if record.env == "Pendulum-v1" else 0)
+
+
+def test_the_strategy_alone_coverage_is_the_same_walked_by_two_processes(tmp_path):
+    from collections import defaultdict
+
+    from polyrl.experiments.coverage_study import exploration_trace
+    from polyrl.report.coverage_section import coverage_measure
+    from polyrl.report.run_records import load_runs
+    from polyrl.report.sensitivity_section import strategy_coverage
+
+    task = "polyrl/Maze2D-v0"  # a task whose position the coverage measure reads
+    for sigma in SIGMAS:
+        layers = {
+            "loop": {**LOOP, "env": task, "explorer": "gaussian", "seed": 0},
+            "agent": {"hidden_sizes": (16, 16), "batch_size": 16},
+            "explorer": {"sigma": sigma},
+        }
+        config = resolve_config(get_preset("fast"), layers)
+        start_run(config, tmp_path / f"sigma-{sigma}", progress=False)
+    by_task = defaultdict(list)
+    for record in load_runs([tmp_path])[0]:
+        by_task[record.env].append(record)
+    serial, units = strategy_coverage(by_task, 300, 2)
+    parallel, _ = strategy_coverage(by_task, 300, 2, workers=2)
+    assert parallel == serial
+    # One point per σ, each the mean over seeds 0 and 1 of the strategy walking alone.
+    assert sorted(value for _, _, value in serial) == sorted(SIGMAS)
+    for (_, _, sigma), value in serial.items():
+        direct = [
+            coverage_measure(
+                task, exploration_trace(task, "gaussian", {"sigma": sigma}, 300, s).positions
+            )[0]
+            for s in (0, 1)
+        ]
+        assert value == pytest.approx(np.mean(direct))
+    assert list(units) == [task]

@@ -101,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
         reproduce=_reproduce(whole, args),
         coverage_steps=suite.coverage_steps,
         coverage_seeds=suite.coverage_seeds,
+        workers=workers if args.backend == "local" else 1,
     )
     print(f"report: {report.html}")
     return 1 if summary.failed else 0

@@ -64,6 +64,7 @@ def build_report(
     reproduce: Callable[[RunRecord], str] | None = None,
     coverage_steps: int = 0,
     coverage_seeds: int = 3,
+    workers: int = 1,
 ) -> BuiltReport:
     """Write report.md, report.html, PNG figures and CSV data into ``out``.
 
@@ -73,7 +74,8 @@ def build_report(
     that run again; it fills the command column of runs.csv, one row per run. Where runs
     of a strategy vary one setting, the sensitivity section shows it; with
     ``coverage_steps`` > 0 it adds the state coverage of the strategy alone at each value
-    (``coverage_steps`` steps on each of ``coverage_seeds`` seeds).
+    (``coverage_steps`` steps on each of ``coverage_seeds`` seeds, ``workers`` processes
+    at once).
 
     Raises ValueError when nothing is readable.
     """
@@ -107,7 +109,7 @@ def build_report(
     for task in sorted(by_task):
         _task_section(doc, task, by_task[task], out)
     coverage, units = (
-        strategy_coverage(by_task, coverage_steps, coverage_seeds)
+        strategy_coverage(by_task, coverage_steps, coverage_seeds, workers)
         if coverage_steps > 0
         else ({}, {})
     )

@@ -14,7 +14,9 @@ same number of values for every strategy make an equal tuning budget.
 from __future__ import annotations
 
 import math
+import multiprocessing
 from collections import defaultdict
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -130,19 +132,17 @@ def choose(points: list[SensitivityPoint], default: float | None) -> float:
 
 
 def strategy_coverage(
-    by_task: dict[str, list[RunRecord]], steps: int, seeds: int
+    by_task: dict[str, list[RunRecord]], steps: int, seeds: int, workers: int = 1
 ) -> tuple[dict[tuple[str, str, float], float], dict[str, str]]:
     """The state coverage of each sensitivity point's strategy alone (pure exploration,
     ``steps`` steps on each of seeds 0 .. seeds-1, ``polyrl.experiments.coverage_study``),
-    mean over the seeds; a warm-up's points are not measured.
+    mean over the seeds; a warm-up's points are not measured. ``workers`` processes walk
+    the traces at once (each trace is one core's work).
 
     Returns:
         (task, method, value) -> mean coverage, and task -> the coverage's unit.
     """
-    from polyrl.experiments.coverage_study import exploration_trace
-    from polyrl.report.coverage_section import coverage_measure
-
-    measured, units = {}, {}
+    jobs: dict[tuple[str, str, float], list[tuple[str, str, dict, int, int]]] = {}
     for c in sensitivities(by_task):
         for p in c.points:
             run = next(
@@ -152,13 +152,36 @@ def strategy_coverage(
             if run.explorer == "warmup":
                 continue
             params = {k: v for k, v in run.config.get("explorer", {}).items() if k != "name"}
-            values = []
-            for seed in range(seeds):
-                trace = exploration_trace(c.task, run.explorer, params, steps, seed)
-                value, units[c.task] = coverage_measure(c.task, trace.positions)
-                values.append(value)
-            measured[(c.task, c.method, p.value)] = float(np.mean(values))
+            jobs[(c.task, c.method, p.value)] = [
+                (c.task, run.explorer, params, steps, seed) for seed in range(seeds)
+            ]
+    flat = [job for point_jobs in jobs.values() for job in point_jobs]
+    if workers > 1 and len(flat) > 1:
+        # spawn, not fork: the report's process may hold threads (JAX, plotting).
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(min(workers, len(flat)), mp_context=context) as pool:
+            results = list(pool.map(_trace_coverage, flat))
+    else:
+        results = [_trace_coverage(job) for job in flat]
+    measured, units, index = {}, {}, 0
+    for key, point_jobs in jobs.items():
+        values = []
+        for value, unit in results[index : index + len(point_jobs)]:
+            values.append(value)
+            units[key[0]] = unit
+        index += len(point_jobs)
+        measured[key] = float(np.mean(values))
     return measured, units
+
+
+def _trace_coverage(job: tuple[str, str, dict, int, int]) -> tuple[float, str]:
+    """(coverage, its unit) of one trace of a strategy alone: (task, strategy, its
+    parameters, steps, seed)."""
+    from polyrl.experiments.coverage_study import exploration_trace
+    from polyrl.report.coverage_section import coverage_measure
+
+    task, explorer, params, steps, seed = job
+    return coverage_measure(task, exploration_trace(task, explorer, params, steps, seed).positions)
 
 
 def sensitivity_section(
