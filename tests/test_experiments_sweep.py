@@ -75,6 +75,34 @@ def test_dry_run_lists_runs_and_writes_nothing(tmp_path, capsys):
     assert not out.exists()
 
 
+def test_a_sweeps_runs_share_compiled_functions_and_train_as_without_them(tmp_path):
+    import csv
+
+    from polyrl.experiments.backends import COMPILE_CACHE
+    from polyrl.report.run_identity import results_digest
+    from polyrl.train.config import TrainConfig
+    from polyrl.train.launch import start_run
+
+    f = sweep_file(tmp_path, 'env = ["Pendulum-v1"]\nexplorer = ["gaussian"]\nseed = [0, 1]\n')
+    out = tmp_path / "sw"
+    # One worker: seed 0 compiles and fills the cache, seed 1 then loads from it.
+    env = {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
+    cmd = [sys.executable, "-m", "polyrl", "sweep", str(f), "--out", str(out), "--workers", "1"]
+    subprocess.run([*cmd, "--no-progress"], env=env, check=True, capture_output=True)
+    assert len(list((out / COMPILE_CACHE).iterdir())) > 10  # the jitted functions
+    store = SweepStore(out)
+    name = "Pendulum-v1__gaussian__seed=1"
+    # The same config trained in this process, which has no cache, gives the same run.
+    fresh = tmp_path / "fresh"
+    start_run(TrainConfig.from_dict(store.config_of(name)), fresh, progress=False)
+
+    def rows(run: Path) -> list[dict[str, str]]:
+        with open(run / "metrics.csv") as fh:
+            return list(csv.DictReader(fh))
+
+    assert results_digest(rows(store.run_path(name))) == results_digest(rows(fresh))
+
+
 def test_sweep_runs_skips_completed_and_records_a_failure_with_traceback(tmp_path, capsys):
     # Humanoid's action box is [-0.4, 0.4]: a 1.0 bond is valid for the checks on the unit
     # box but not for the task, so that run raises when it starts. The other goes on.

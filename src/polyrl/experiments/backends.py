@@ -34,10 +34,20 @@ INTERRUPT_WAIT_S = 60.0
 # The run processes this process started and has not seen end.
 _CHILDREN: set[subprocess.Popen] = set()
 _CHILDREN_GUARD = threading.Lock()
+# The sweep directory's folder of compiled JAX functions, shared by its runs.
+COMPILE_CACHE = "compile_cache"
 
 
-def worker_environment(threads: int) -> dict[str, str]:
-    """The environment of a run's process: BLAS, OpenMP and XLA limited to ``threads``."""
+def worker_environment(threads: int, compile_cache: Path | None = None) -> dict[str, str]:
+    """The environment of a run's process: BLAS, OpenMP and XLA limited to ``threads``,
+    and JAX's persistent compilation cache in ``compile_cache`` where given.
+
+    The runs of a sweep jit the same functions at the same shapes, so each compiles what
+    the first one compiled already: the cache lets every later run load it instead, some
+    seconds of each run's start (docs/benchmarks.md). Every compile is cached, however
+    short (JAX's default skips those under a second, most of ours). A cache the user
+    chose (JAX_COMPILATION_CACHE_DIR) is kept.
+    """
     env = dict(os.environ)
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         env[var] = str(threads)
@@ -47,6 +57,10 @@ def worker_environment(threads: int) -> dict[str, str]:
         f"intra_op_parallelism_threads={threads}"
     ).strip()
     env["TF_CPP_MIN_LOG_LEVEL"] = "2"
+    if compile_cache is not None and "JAX_COMPILATION_CACHE_DIR" not in env:
+        env["JAX_COMPILATION_CACHE_DIR"] = str(compile_cache)
+        env["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = "0"
+        env["JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES"] = "0"
     return env
 
 
@@ -58,7 +72,7 @@ def run_worker(sweep_dir: str, name: str, threads: int) -> int:
         proc = subprocess.Popen(
             # The worker dies with this process: it is given our pid to watch.
             [sys.executable, "-m", "polyrl.experiments.worker", sweep_dir, name, str(os.getpid())],
-            env=worker_environment(threads),
+            env=worker_environment(threads, Path(sweep_dir) / COMPILE_CACHE),
             stdout=out,
             stderr=subprocess.STDOUT,
             start_new_session=True,
