@@ -125,7 +125,8 @@ def test_polyrl_is_compared_with_the_best_baseline_by_normalized_iqm(report):
     baselines = {m: v for m, v in aggregate.items() if not m.startswith("polyrl")}
     best = max(baselines, key=baselines.get)
     (row,) = read_csv(out / "probability_of_improvement_over_best_baseline.csv")
-    assert row["polyrl_method"] == "polyrl-2021 + ddpg" and row["best_baseline"] == best
+    assert row["polyrl_method"] == "polyrl-2021 + ddpg" and row["baseline"] == best
+    assert row["which"] == "best"  # every method here is DDPG: no second comparison
     p, low, high = built.against_best_baseline["polyrl-2021 + ddpg"]
     assert float(row["p"]) == p and 0.0 <= low <= p <= high <= 1.0
     # Independently: P(X > Y) + 0.5 P(X = Y) over the pairs of each task, averaged.
@@ -221,3 +222,58 @@ def test_the_strategy_alone_coverage_is_the_same_walked_by_two_processes(tmp_pat
         ]
         assert value == pytest.approx(np.mean(direct))
     assert list(units) == [task]
+
+
+def test_a_polyrl_form_also_meets_the_best_baseline_on_its_own_learner(tmp_path):
+    from polyrl.report.document import Document
+    from polyrl.report.run_records import RunRecord
+    from polyrl.report.suite_aggregate import suite_aggregate_section
+
+    # Final returns per (task, method, seed): SAC's uniform warm-up is the best baseline,
+    # pink noise the best one on DDPG, the learner of the PolyRL form.
+    finals_of = {
+        "polyrl + ddpg": [[3, 5, 4], [2, 6, 1]],
+        "pink + ddpg": [[4, 1, 2], [5, 3, 0]],
+        "uniform + sac": [[9, 8, 7], [9, 7, 8]],
+    }
+    by_task = {}
+    for t, task in enumerate(("TaskA", "TaskB")):
+        by_task[task] = [
+            RunRecord(
+                path=tmp_path / f"{task}-{method}-{seed}",
+                env=task,
+                explorer=method.split(" + ")[0],
+                agent=method.split(" + ")[1],
+                seed=seed,
+                config={"loop": {"seed": seed}, "agent": {}, "explorer": {}},
+                eval_steps=np.array([1000]),
+                eval_returns=np.array([float(value)]),
+                results=f"{task}{method}{seed}",
+            )
+            for method, values in finals_of.items()
+            for seed, value in enumerate(values[t])
+        ]
+    result = suite_aggregate_section(Document("t"), by_task, tmp_path)
+    rows = read_csv(tmp_path / "probability_of_improvement_over_best_baseline.csv")
+    assert [(r["baseline"], r["which"]) for r in rows] == [
+        ("uniform + sac", "best"),
+        ("pink + ddpg", "best with the same learner"),
+    ]
+
+    def direct(x_name, y_name):  # P(X > Y) + 0.5 P(X = Y) per task, averaged
+        return np.mean(
+            [
+                np.mean(
+                    [
+                        (a > b) + 0.5 * (a == b)
+                        for a in finals_of[x_name][t]
+                        for b in finals_of[y_name][t]
+                    ]
+                )
+                for t in range(2)
+            ]
+        )
+
+    assert float(rows[0]["p"]) == pytest.approx(direct("polyrl + ddpg", "uniform + sac"))
+    assert float(rows[1]["p"]) == pytest.approx(direct("polyrl + ddpg", "pink + ddpg"))
+    assert result["polyrl + ddpg"][0] == pytest.approx(float(rows[0]["p"]))

@@ -213,30 +213,44 @@ def _against_best_baseline(doc, by_task, scores, point, out, seed):
     if not polyrl or not baselines:
         return {}
     best = max(baselines, key=lambda m: point[m][0])
-    result = {}
+    # A PolyRL form on DDPG against a SAC baseline compares learners as much as
+    # exploration, so each form also meets the best baseline on its own learner.
+    pairs = []
+    for m in sorted(polyrl):
+        pairs.append((m, best, "best"))
+        same = [b for b in baselines if first[b].agent == first[m].agent]
+        own = max(same, key=lambda b: point[b][0]) if same else None
+        if own is not None and own != best:
+            pairs.append((m, own, "best with the same learner"))
+    estimates = {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FutureWarning)
-        for m in sorted(polyrl):
+        for m, baseline, _ in pairs:
             p, ci = rly.get_interval_estimates(
-                {"p": [scores[m], scores[best]]}, metrics.probability_of_improvement,
+                {"p": [scores[m], scores[baseline]]}, metrics.probability_of_improvement,
                 reps=BOOTSTRAP_REPS, confidence_interval_size=CONFIDENCE,
                 random_state=np.random.RandomState(seed),
             )  # fmt: skip
             low, high = np.ravel(ci["p"])
-            result[m] = (float(np.ravel(p["p"])[0]), float(low), float(high))
+            estimates[(m, baseline)] = (float(np.ravel(p["p"])[0]), float(low), float(high))
     write_csv(
         out / "probability_of_improvement_over_best_baseline.csv",
-        ["polyrl_method", "best_baseline", "p", "ci_low", "ci_high"],
-        [[m, best, *v] for m, v in result.items()],
+        ["polyrl_method", "baseline", "which", "p", "ci_low", "ci_high"],
+        [[m, b, which, *estimates[(m, b)]] for m, b, which in pairs],
     )
     doc.paragraph(
-        f"The best baseline by normalized IQM is {best}. The probability that a run of each "
-        "PolyRL method ends above a run of it on the same task, averaged over the tasks "
-        "(0.5: no difference), with its 95% stratified bootstrap CI:"
+        f"The best baseline by normalized IQM is {best}; where a PolyRL method's learner "
+        "differs, the best baseline on its own learner is given too. The probability that "
+        "a run of each PolyRL method ends above a run of the baseline on the same task, "
+        "averaged over the tasks (0.5: no difference), with its 95% stratified bootstrap CI:"
     )
+    rows = []
+    for m, b, which in pairs:
+        p, lo, hi = estimates[(m, b)]
+        rows.append([m, b, which, f"{p:.2f}", f"[{lo:.2f}, {hi:.2f}]"])
     doc.table(
-        ["PolyRL method", "best baseline", "P(PolyRL > best baseline)", "95% CI"],
-        [[m, best, f"{p:.2f}", f"[{lo:.2f}, {hi:.2f}]"] for m, (p, lo, hi) in result.items()],
+        ["PolyRL method", "baseline", "which", "P(PolyRL > baseline)", "95% CI"],
+        rows,
         "probability_of_improvement_over_best_baseline.csv",
     )
-    return result
+    return {m: estimates[(m, best)] for m in sorted(polyrl)}
