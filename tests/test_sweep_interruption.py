@@ -14,11 +14,14 @@ import pytest
 from polyrl.cli.main import main
 from polyrl.experiments.store import SweepStore
 
-SWEEP = """
+# Long enough that the run is still going when the signal lands on a loaded 2-core CI
+# machine: quiet, its first metrics row comes 8 s after start and 20,000 steps 8 s later.
+STEPS = 60_000
+SWEEP = f"""
 preset = "fast"
 [base]
-steps = 20000
-eval_every = 20000
+steps = {STEPS}
+eval_every = {STEPS}
 eval_episodes = 1
 eval_max_steps = 50
 log_every = 100
@@ -40,7 +43,13 @@ def test_ctrl_c_interrupts_the_sweeps_run_and_a_rerun_resumes_it(tmp_path, capsy
     path = tmp_path / "sweep.toml"
     path.write_text(SWEEP)
     out = tmp_path / "sw"
-    cmd = [sys.executable, "-m", "polyrl.cli.main", "sweep", str(path), "--out", str(out)]
+    # As a terminal's foreground process has it: Ctrl-C's SIGINT raises KeyboardInterrupt,
+    # whatever disposition the test's own process passes on to its children.
+    as_in_a_terminal = (
+        "import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+        "from polyrl.cli.main import main; sys.exit(main(sys.argv[1:]))"
+    )
+    cmd = [sys.executable, "-c", as_in_a_terminal, "sweep", str(path), "--out", str(out)]
     sweep = subprocess.Popen([*cmd, "--workers", "1", "--no-progress"], stderr=subprocess.PIPE)
     store = SweepStore(out)
     deadline = time.monotonic() + 120
@@ -56,7 +65,7 @@ def test_ctrl_c_interrupts_the_sweeps_run_and_a_rerun_resumes_it(tmp_path, capsy
 
     status = json.loads((run / "status.json").read_text())
     assert status["state"] == "interrupted" and status["signal"] == "SIGINT"
-    assert 0 < status["env_step"] < 20000
+    assert 0 < status["env_step"] < STEPS
     assert [s.state for s in store.states()] == ["interrupted"]
     kept = (run / "metrics.csv").read_text().splitlines()
 
@@ -64,7 +73,7 @@ def test_ctrl_c_interrupts_the_sweeps_run_and_a_rerun_resumes_it(tmp_path, capsy
     assert "1 interrupted of 1 runs" in capsys.readouterr().out
     assert main(["sweep", str(path), "--out", str(out), "--no-progress"]) == 0
     [state] = store.states()
-    assert state.state == "completed" and state.env_step == 20000
+    assert state.state == "completed" and state.env_step == STEPS
     rows = (run / "metrics.csv").read_text().splitlines()
     assert rows[: len(kept)] == kept  # resumed from its checkpoint, not started over
-    assert [int(r.split(",")[0]) for r in rows[1:]] == list(range(100, 20001, 100))
+    assert [int(r.split(",")[0]) for r in rows[1:]] == list(range(100, STEPS + 1, 100))
