@@ -142,7 +142,8 @@ def strategy_coverage(
     Returns:
         (task, method, value) -> mean coverage, and task -> the coverage's unit.
     """
-    jobs: dict[tuple[str, str, float], list[tuple[str, str, dict, int, int]]] = {}
+    keys: list[tuple[str, str, float]] = []  # the point of each job
+    jobs: list[tuple[str, str, dict, int, int]] = []
     for c in sensitivities(by_task):
         for p in c.points:
             run = next(
@@ -152,25 +153,22 @@ def strategy_coverage(
             if run.explorer == "warmup":
                 continue
             params = {k: v for k, v in run.config.get("explorer", {}).items() if k != "name"}
-            jobs[(c.task, c.method, p.value)] = [
-                (c.task, run.explorer, params, steps, seed) for seed in range(seeds)
-            ]
-    flat = [job for point_jobs in jobs.values() for job in point_jobs]
-    if workers > 1 and len(flat) > 1:
+            for seed in range(seeds):
+                keys.append((c.task, c.method, p.value))
+                jobs.append((c.task, run.explorer, params, steps, seed))
+    if workers > 1 and len(jobs) > 1:
         # spawn, not fork: the report's process may hold threads (JAX, plotting).
         context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(min(workers, len(flat)), mp_context=context) as pool:
-            results = list(pool.map(_trace_coverage, flat))
+        with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=context) as pool:
+            results = list(pool.map(_trace_coverage, jobs))
     else:
-        results = [_trace_coverage(job) for job in flat]
-    measured, units, index = {}, {}, 0
-    for key, point_jobs in jobs.items():
-        values = []
-        for value, unit in results[index : index + len(point_jobs)]:
-            values.append(value)
-            units[key[0]] = unit
-        index += len(point_jobs)
-        measured[key] = float(np.mean(values))
+        results = [_trace_coverage(job) for job in jobs]
+    values: dict[tuple[str, str, float], list[float]] = defaultdict(list)
+    units = {}
+    for key, (value, unit) in zip(keys, results, strict=True):
+        values[key].append(value)
+        units[key[0]] = unit
+    measured = {key: float(np.mean(v)) for key, v in values.items()}
     return measured, units
 
 
