@@ -1,13 +1,15 @@
 """Aggregate statistics across seeds, computed with rliable.
 
 Interval estimates are percentile bootstrap confidence intervals; rliable's stratified
-bootstrap resamples runs within each task. The random state is fixed so that a report is
-the same every time it is built from the same runs.
+bootstrap resamples runs within each task. Every estimate draws its resamples from its own
+seed, so a report is the same every time it is built from the same runs.
 """
 
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,7 +40,7 @@ class Aggregate:
 
 def aggregate(scores: np.ndarray, seed: int = 0) -> Aggregate:
     """IQM with a 95% stratified bootstrap CI, plus median and mean, of (n_runs,) scores."""
-    rly, metrics = _rliable()
+    _, metrics = _rliable()
     x = np.asarray(scores, dtype=np.float64).reshape(-1, 1)
     funcs = {
         "iqm": metrics.aggregate_iqm,
@@ -47,8 +49,7 @@ def aggregate(scores: np.ndarray, seed: int = 0) -> Aggregate:
         "median": np.median,
         "mean": metrics.aggregate_mean,
     }
-    point, ci = _interval_estimates(
-        rly,
+    point, ci = interval_estimates(
         {"m": x},
         lambda s: np.array([f(s) for f in funcs.values()]),
         seed,
@@ -68,11 +69,10 @@ def probability_of_improvement(
     x: np.ndarray, y: np.ndarray, seed: int = 0
 ) -> tuple[float, float, float]:
     """P(X > Y) of method X's runs (n,) over Y's runs (m,), with its 95% bootstrap CI."""
-    rly, metrics = _rliable()
+    _, metrics = _rliable()
     a = np.asarray(x, dtype=np.float64).reshape(-1, 1)
     b = np.asarray(y, dtype=np.float64).reshape(-1, 1)
-    point, ci = _interval_estimates(
-        rly,
+    point, ci = interval_estimates(
         {"p": [a, b]},
         metrics.probability_of_improvement,
         seed,
@@ -83,10 +83,8 @@ def probability_of_improvement(
 
 def mean_band(curves: np.ndarray, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Mean over runs of (n_runs, n_points) curves and its pointwise 95% bootstrap CI."""
-    rly, _ = _rliable()
     x = np.asarray(curves, dtype=np.float64)
-    point, ci = _interval_estimates(
-        rly,
+    point, ci = interval_estimates(
         {"c": x},
         lambda s: np.mean(s, axis=0),
         seed,
@@ -94,8 +92,30 @@ def mean_band(curves: np.ndarray, seed: int = 0) -> tuple[np.ndarray, np.ndarray
     return point["c"], ci["c"][0], ci["c"][1]
 
 
-def _interval_estimates(rly, scores: dict, func, seed: int):
-    with warnings.catch_warnings():
+@contextmanager
+def _numpy_global_seed(seed: int) -> Iterator[None]:
+    # rliable's stratified bootstraps (1.2) draw their resamples with np.random.choice, from
+    # numpy's global state, and never read the RandomState they are handed. Seeding the
+    # global state for the call, and restoring it after, makes an interval depend on its
+    # data and seed alone, not on what ran before it in the process.
+    state = np.random.get_state()
+    np.random.seed(seed)
+    try:
+        yield
+    finally:
+        np.random.set_state(state)
+
+
+def interval_estimates(scores: dict, func: Callable, seed: int = 0) -> tuple[dict, dict]:
+    """rliable's point estimates and 95% percentile bootstrap CIs of ``func`` on ``scores``.
+
+    ``scores`` maps a key to a (runs, tasks) array, or to a list of such arrays for a
+    function of several methods (probability of improvement). Returns (point, interval)
+    dicts by key, as rliable's ``get_interval_estimates``; the same scores and seed give the
+    same intervals wherever and whenever it is called.
+    """
+    rly, _ = _rliable()
+    with warnings.catch_warnings(), _numpy_global_seed(seed):
         # arch warns that RandomState is deprecated; rliable passes one on.
         warnings.simplefilter("ignore", FutureWarning)
         return rly.get_interval_estimates(

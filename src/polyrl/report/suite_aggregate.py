@@ -13,7 +13,6 @@ lacks a task, or has fewer runs, is left out, and the report says which.
 
 from __future__ import annotations
 
-import warnings
 from pathlib import Path
 
 import matplotlib
@@ -26,7 +25,7 @@ from polyrl.report.document import Document
 from polyrl.report.methods import group_by_method, is_polyrl
 from polyrl.report.outputs import save, write_csv
 from polyrl.report.run_records import RunRecord
-from polyrl.report.statistics import BOOTSTRAP_REPS, CONFIDENCE
+from polyrl.report.statistics import BOOTSTRAP_REPS, interval_estimates
 from polyrl.report.style import method_styles
 
 THRESHOLDS = np.linspace(0.0, 1.0, 101)  # normalized scores of the performance profile
@@ -85,7 +84,6 @@ def suite_aggregate_section(
         PolyRL method -> (P(method > best baseline), CI low, CI high); empty when there is
         no PolyRL method or no baseline.
     """
-    from rliable import library as rly
     from rliable import metrics, plot_utils
 
     scores, ranges, tasks, left_out = normalized_scores(by_task)
@@ -122,19 +120,10 @@ def suite_aggregate_section(
             ]
         )
 
-    with warnings.catch_warnings():
-        # arch warns that RandomState is deprecated; rliable passes one on.
-        warnings.simplefilter("ignore", FutureWarning)
-        point, ci = rly.get_interval_estimates(
-            scores, summary, reps=BOOTSTRAP_REPS, confidence_interval_size=CONFIDENCE,
-            random_state=np.random.RandomState(seed),
-        )  # fmt: skip
-        # rliable's create_performance_profile draws from numpy's global random state;
-        # the same profile through get_interval_estimates takes this report's seed.
-        profiles, profile_cis = rly.get_interval_estimates(
-            scores, _profile, reps=BOOTSTRAP_REPS, confidence_interval_size=CONFIDENCE,
-            random_state=np.random.RandomState(seed),
-        )  # fmt: skip
+    point, ci = interval_estimates(scores, summary, seed)
+    # rliable's create_performance_profile draws from numpy's global random state unseeded;
+    # the same profile through interval_estimates takes this report's seed.
+    profiles, profile_cis = interval_estimates(scores, _profile, seed)
     methods = sorted(scores, key=lambda m: -point[m][0])
     rows = [
         [m, scores[m].shape[0], *(v for k in range(4) for v in (point[m][k], *ci[m][:, k]))]
@@ -200,7 +189,6 @@ def _profile(s: np.ndarray) -> np.ndarray:
 
 
 def _against_best_baseline(doc, by_task, scores, point, out, seed):
-    from rliable import library as rly
     from rliable import metrics
 
     first = {
@@ -223,16 +211,12 @@ def _against_best_baseline(doc, by_task, scores, point, out, seed):
         if own is not None and own != best:
             pairs.append((m, own, "best with the same learner"))
     estimates = {}
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FutureWarning)
-        for m, baseline, _ in pairs:
-            p, ci = rly.get_interval_estimates(
-                {"p": [scores[m], scores[baseline]]}, metrics.probability_of_improvement,
-                reps=BOOTSTRAP_REPS, confidence_interval_size=CONFIDENCE,
-                random_state=np.random.RandomState(seed),
-            )  # fmt: skip
-            low, high = np.ravel(ci["p"])
-            estimates[(m, baseline)] = (float(np.ravel(p["p"])[0]), float(low), float(high))
+    for m, baseline, _ in pairs:
+        p, ci = interval_estimates(
+            {"p": [scores[m], scores[baseline]]}, metrics.probability_of_improvement, seed
+        )
+        low, high = np.ravel(ci["p"])
+        estimates[(m, baseline)] = (float(np.ravel(p["p"])[0]), float(low), float(high))
     write_csv(
         out / "probability_of_improvement_over_best_baseline.csv",
         ["polyrl_method", "baseline", "which", "p", "ci_low", "ci_high"],
