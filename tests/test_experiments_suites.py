@@ -232,3 +232,45 @@ def test_small_budgets_take_values_the_tuning_study_tried_and_paper_budgets_the_
     paper = load_suite(name, "paper")
     b0 = {r.config.explorer["step_size"] for r in paper.runs if r.config.loop.explorer == "polyrl"}
     assert b0 == {0.0004}  # the paper's own
+
+
+def test_a_budget_takes_its_included_settings_under_its_own_values(tmp_path, monkeypatch):
+    monkeypatch.setattr(suites, "SUITE_DIR", tmp_path)
+    monkeypatch.setattr(suites, "SETTINGS_DIR", tmp_path / "settings")
+    (tmp_path / "settings").mkdir()
+    (tmp_path / "settings" / "shared.toml").write_text(
+        "steps = 3000\n[explorer.gaussian]\nsigma = 0.4\n[explorer.ou]\nsigma = 0.6\n"
+    )
+    suite = (
+        'env = ["polyrl/Maze2D-v0"]\n[budget.small]\nseeds = 1\ninclude = ["shared"]\n'
+        "steps = 1000\n[budget.small.explorer.ou]\nsigma = 0.9\n"
+        '[[part]]\nname = "a"\n[part.grid]\nexplorer = ["gaussian", "ou"]\n'
+    )
+    (tmp_path / "mine.toml").write_text(suite)
+    runs = {r.config.loop.explorer: r.config for r in load_suite("mine").runs}
+    assert runs["gaussian"].explorer["sigma"] == 0.4  # from the included file
+    assert runs["ou"].explorer["sigma"] == 0.9  # the budget's own value wins
+    assert {c.loop.steps for c in runs.values()} == {1000}
+    (tmp_path / "mine.toml").write_text(suite.replace('["shared"]', '["shard"]'))
+    with pytest.raises(
+        ValueError,
+        match=r"\[budget.small\] include: unknown settings 'shard'; did you mean 'shared'",
+    ):
+        load_suite("mine")
+    (tmp_path / "mine.toml").write_text(suite.replace('["shared"]', '"shared"'))
+    with pytest.raises(ValueError, match="include must be a list of settings names"):
+        load_suite("mine")
+
+
+def test_the_three_suites_state_the_tuned_values_once():
+    # the dense, sparse and navigation suites take them from one file, not three copies
+    for name in ("dense", "sparse", "navigation"):
+        text = suites.suite_path(name).read_text()
+        assert 'include = ["tuned-small"]' in text and "sigma" not in text
+    gaussian = {
+        r.config.explorer["sigma"]
+        for name in ("dense", "sparse", "navigation")
+        for r in load_suite(name).runs
+        if r.config.loop.explorer == "gaussian"
+    }
+    assert gaussian == {0.4}

@@ -1,5 +1,5 @@
-"""The built wheel ships the type marker, the benchmark suites and the MIT license that
-pyproject.toml names."""
+"""The built wheel ships the type marker, the benchmark suites with their shared settings
+and the MIT license that pyproject.toml names."""
 
 from __future__ import annotations
 
@@ -38,6 +38,10 @@ def test_wheel_ships_py_typed_the_suites_and_the_license(tmp_path):
     assert "polyrl/atomic.py" in names and "polyrl/envs/maze.py" in names
     suites = {f"polyrl/experiments/suite_files/{s}.toml" for s in ("dense", "sparse", "navigation")}
     assert suites <= names
+    # the settings files that suites include, without which their budgets cannot load
+    settings = ROOT / "src/polyrl/experiments/suite_files/settings"
+    shared = {f"polyrl/experiments/suite_files/settings/{p.name}" for p in settings.glob("*.toml")}
+    assert shared and shared <= names
     assert "License-Expression: MIT" in headers
     assert license_text.startswith("MIT License")
     assert "Copyright (c) 2026 The polyrl authors" in license_text

@@ -14,6 +14,8 @@ A suite is a set of tasks, the parts of its grid (each a sweep file's ``[base]``
     steps = 20000
     [budget.small.agent]
     hidden_sizes = [64, 64]
+    include = ["tuned-small"]      # settings/NAME.toml files, their [base] values under
+                                   # the budget's own, so suites share one tuned choice
     [budget.small.explorer.gaussian]   # a strategy's own values at this budget
     sigma = 0.4
 
@@ -29,8 +31,9 @@ A suite is a set of tasks, the parts of its grid (each a sweep file's ``[base]``
     agent = ["ddpg"]
 
 A part's runs are every task × its grid × the seeds. Each run's config is the budget's
-preset, then the part's ``[base]``, then the budget's values (steps, evaluation, learner
-sizes), which override the part's so that one budget sizes every part alike.
+preset, then the part's ``[base]``, then the budget's values (its included settings files
+in order, then its own values on top: steps, evaluation, learner sizes), which override the
+part's so that one budget sizes every part alike.
 """
 
 from __future__ import annotations
@@ -45,11 +48,13 @@ from polyrl.experiments.sweep_file import parse_sweep
 from polyrl.train.config import read_toml
 
 SUITE_DIR = Path(__file__).with_name("suite_files")
+# Settings files a budget may include: [base] values that several suites share.
+SETTINGS_DIR = SUITE_DIR / "settings"
 TOP_KEYS = ("description", "env", "budget", "coverage", "part")
 COVERAGE_KEYS = ("steps", "seeds")
 PART_KEYS = ("name", "budgets", "base", "grid")
 # A budget's own keys; the others are [base] values (loop settings, [agent], [explorer]).
-BUDGET_KEYS = ("description", "seeds", "first_seed", "preset")
+BUDGET_KEYS = ("description", "seeds", "first_seed", "preset", "include")
 SUITE_AXES = ("env", "seed")  # the suite gives these axes; a part's grid may not
 
 
@@ -125,7 +130,7 @@ def load_suite(
         1,
     )
     first_seed = require_int_at_least(f"{where} first_seed", chosen.get("first_seed", 0), 0)
-    overlay = {k: v for k, v in chosen.items() if k not in BUDGET_KEYS}
+    overlay = _budget_values(chosen, where)
     if steps is not None:
         overlay["steps"] = require_int_at_least("--steps", steps, 1)
     envs = data.get("env")
@@ -207,6 +212,26 @@ def _read(path: Path) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
     if not isinstance(budgets, dict) or not budgets:
         raise ValueError(f"{where}: no [budget.NAME] table; give at least one budget")
     return data, budgets
+
+
+def settings_names() -> list[str]:
+    """The settings files a suite budget may include (``settings/NAME.toml``), sorted."""
+    return sorted(p.stem for p in SETTINGS_DIR.glob("*.toml"))
+
+
+def _budget_values(budget: dict[str, Any], where: str) -> dict[str, Any]:
+    """A budget's [base] values: its ``include`` files in order, then its own on top."""
+    names = budget.get("include", [])
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise ValueError(f"{where} include must be a list of settings names, got {names!r}")
+    values: dict[str, Any] = {}
+    for name in names:
+        if name not in settings_names():
+            raise ValueError(
+                f"{where} include: " + unknown_name_message("settings", name, settings_names())
+            )
+        values = _overlay(values, read_toml(SETTINGS_DIR / f"{name}.toml", "settings file"))
+    return _overlay(values, {k: v for k, v in budget.items() if k not in BUDGET_KEYS})
 
 
 def _parts(data: dict[str, Any], path: Path) -> list[dict[str, Any]]:
