@@ -12,10 +12,10 @@ A suite is a set of tasks, the parts of its grid (each a sweep file's ``[base]``
     first_seed = 0                 # the default; a tuning study takes others
     preset = "fast"
     steps = 20000
-    [budget.small.agent]
-    hidden_sizes = [64, 64]
     include = ["tuned-small"]      # settings/NAME.toml files, their [base] values under
                                    # the budget's own, so suites share one tuned choice
+    [budget.small.agent]
+    hidden_sizes = [64, 64]
     [budget.small.explorer.gaussian]   # a strategy's own values at this budget
     sigma = 0.4
 
