@@ -68,10 +68,15 @@ def aggregate(scores: np.ndarray, seed: int = 0) -> Aggregate:
 def probability_of_improvement(
     x: np.ndarray, y: np.ndarray, seed: int = 0
 ) -> tuple[float, float, float]:
-    """P(X > Y) of method X's runs (n,) over Y's runs (m,), with its 95% bootstrap CI."""
+    """P(X > Y) of method X's runs over Y's runs, with its 95% stratified bootstrap CI.
+
+    ``x`` is (n,) or (n, tasks) and ``y`` (m,) or (m, tasks); with several tasks, P is
+    averaged over them and runs are resampled within each.
+    """
     _, metrics = _rliable()
-    a = np.asarray(x, dtype=np.float64).reshape(-1, 1)
-    b = np.asarray(y, dtype=np.float64).reshape(-1, 1)
+    a = np.asarray(x, dtype=np.float64)
+    b = np.asarray(y, dtype=np.float64)
+    a, b = a.reshape(a.shape[0], -1), b.reshape(b.shape[0], -1)
     point, ci = interval_estimates(
         {"p": [a, b]},
         metrics.probability_of_improvement,

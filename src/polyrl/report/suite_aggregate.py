@@ -25,7 +25,11 @@ from polyrl.report.document import Document
 from polyrl.report.methods import group_by_method, is_polyrl
 from polyrl.report.outputs import save, write_csv
 from polyrl.report.run_records import RunRecord
-from polyrl.report.statistics import BOOTSTRAP_REPS, interval_estimates
+from polyrl.report.statistics import (
+    BOOTSTRAP_REPS,
+    interval_estimates,
+    probability_of_improvement,
+)
 from polyrl.report.style import method_styles
 
 THRESHOLDS = np.linspace(0.0, 1.0, 101)  # normalized scores of the performance profile
@@ -189,8 +193,6 @@ def _profile(s: np.ndarray) -> np.ndarray:
 
 
 def _against_best_baseline(doc, by_task, scores, point, out, seed):
-    from rliable import metrics
-
     first = {
         label: runs[0]
         for task_runs in by_task.values()
@@ -210,13 +212,10 @@ def _against_best_baseline(doc, by_task, scores, point, out, seed):
         own = max(same, key=lambda b: point[b][0]) if same else None
         if own is not None and own != best:
             pairs.append((m, own, "best with the same learner"))
-    estimates = {}
-    for m, baseline, _ in pairs:
-        p, ci = interval_estimates(
-            {"p": [scores[m], scores[baseline]]}, metrics.probability_of_improvement, seed
-        )
-        low, high = np.ravel(ci["p"])
-        estimates[(m, baseline)] = (float(np.ravel(p["p"])[0]), float(low), float(high))
+    estimates = {
+        (m, baseline): probability_of_improvement(scores[m], scores[baseline], seed)
+        for m, baseline, _ in pairs
+    }
     write_csv(
         out / "probability_of_improvement_over_best_baseline.csv",
         ["polyrl_method", "baseline", "which", "p", "ci_low", "ci_high"],
