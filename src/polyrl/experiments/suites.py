@@ -224,12 +224,11 @@ def _budget_values(budget: dict[str, Any], where: str) -> dict[str, Any]:
     names = budget.get("include", [])
     if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
         raise ValueError(f"{where} include must be a list of settings names, got {names!r}")
+    known = settings_names()
     values: dict[str, Any] = {}
     for name in names:
-        if name not in settings_names():
-            raise ValueError(
-                f"{where} include: " + unknown_name_message("settings", name, settings_names())
-            )
+        if name not in known:
+            raise ValueError(f"{where} include: " + unknown_name_message("settings", name, known))
         values = _overlay(values, read_toml(SETTINGS_DIR / f"{name}.toml", "settings file"))
     return _overlay(values, {k: v for k, v in budget.items() if k not in BUDGET_KEYS})
 
