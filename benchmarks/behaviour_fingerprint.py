@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from polyrl.train.run_dir import RunDirectory
+from polyrl.training.run_dir import RunDirectory
 
 TIMING_COLUMNS = ("sps", "wall_time")
 

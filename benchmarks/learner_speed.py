@@ -7,7 +7,7 @@
         [--out results.csv]
 
 Each case is one learner at one batch size, trained by each library through its own
-training loop: polyrl's ``polyrl.train.start_run`` (the plain off-policy loop of ``polyrl
+training loop: polyrl's ``polyrl.training.start_run`` (the plain off-policy loop of ``polyrl
 train``), SB3's and SBX's ``learn``. The settings are identical across the three libraries
 and printed first: Hopper-v5, the case's networks (actor and critic MLPs), one Adam
 learning rate for every optimiser, tau, gamma 0.99, the batch size, a buffer of 10^6,
@@ -25,7 +25,7 @@ DDPG b256 >= 1.8x SB3 and >= 1.5x SBX; TD3 and SAC b256 >= 1.5x SBX.
 
 Steps per second, the same definition for the three: the env steps after learning
 starts (steps ``learning_starts + 1`` to the end) over their wall time, less the time JAX
-spent compiling in it (``polyrl.train.compile_clock``, which counts JAX's compile events in
+spent compiling in it (``polyrl.training.compile_clock``, which counts JAX's compile events in
 this process; zero for SB3's PyTorch), and with no evaluation in it. polyrl's figure is
 its own: the rows of its metrics.csv after learning starts, which leave out compilation
 and its one evaluation at the end by that clock. SB3's and SBX's: a callback notes the
@@ -35,7 +35,7 @@ parity of its policy delay, both inside the window, so both are subtracted. For 
 the three run interleaved (SB3, SBX, polyrl, SB3, SBX, polyrl, ...) so that they see the
 same machine load; the table gives every repeat, the medians and the ratios.
 
-One difference in order, documented in ``polyrl.train.session``: polyrl dispatches a
+One difference in order, documented in ``polyrl.training.session``: polyrl dispatches a
 step's action, then the updates, and steps the env while they run, so an update draws
 from the transitions before its step; SB3's and SBX's may also draw the one just stored.
 All act with an actor that has had the same number of updates.
@@ -78,10 +78,10 @@ from _peers import LIBRARIES, LIBRARY_LABELS, PACKAGES
 from polyrl import agents, atomic, replay
 from polyrl.agents.base import AgentSpec, Batch
 from polyrl.checks import unknown_name_message
-from polyrl.train import RunDirectory, start_run
-from polyrl.train.compile_clock import compile_seconds
-from polyrl.train.config import build_config
-from polyrl.train.evaluation import Evaluator
+from polyrl.training import RunDirectory, start_run
+from polyrl.training.compile_clock import compile_seconds
+from polyrl.training.config import build_config
+from polyrl.training.evaluation import Evaluator
 
 
 @dataclass(frozen=True)
@@ -141,7 +141,7 @@ def agent_settings(case: Case, shared: Shared) -> dict:
 
 
 def polyrl_steps_per_second(case: Case, shared: Shared, steps: int) -> float:
-    """Env steps per second of polyrl's own training loop (``polyrl.train.start_run``) over
+    """Env steps per second of polyrl's own training loop (``polyrl.training.start_run``) over
     the ``steps`` steps after learning starts, from the run's metrics.csv (compilation and
     the one evaluation at the end left out)."""
     total = shared.learning_starts + steps
@@ -556,7 +556,7 @@ def main(argv: list[str] | None = None) -> None:
         print(breakdown_table(rows))
         print(
             "polyrl's loop steps the env on the host while the device runs the step's "
-            "update (polyrl.train.session); the evaluation is left out of steps/s."
+            "update (polyrl.training.session); the evaluation is left out of steps/s."
         )
 
 

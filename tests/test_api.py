@@ -13,8 +13,8 @@ import pytest
 
 import polyrl
 from polyrl.cli.main import main
-from polyrl.train import RunDirectory, checkpoint
-from polyrl.train.run_dir import CHECKPOINT
+from polyrl.training import RunDirectory, checkpoint
+from polyrl.training.run_dir import CHECKPOINT
 
 TINY = {
     "preset": "fast", "steps": 1200, "seed": 0, "learning_starts": 300, "eval_every": 400,
@@ -63,11 +63,11 @@ def test_the_final_policy_file_acts_bitwise_as_the_checkpoints_learner(tmp_path)
     from_file = np.load(tmp_path / "a.npy")
     # The same actions from the learner state the checkpoint restores.
     from polyrl.agents import get_learner
-    from polyrl.train.config import TrainConfig
-    from polyrl.train.environment import make_env
-    from polyrl.train.launch import _fresh_state
-    from polyrl.train.loops import LOOP_STATES
-    from polyrl.train.run_state import checkpoint_contents, restore_contents
+    from polyrl.training.config import TrainConfig
+    from polyrl.training.environment import make_env
+    from polyrl.training.launch import _fresh_state
+    from polyrl.training.loops import LOOP_STATES
+    from polyrl.training.run_state import checkpoint_contents, restore_contents
 
     config_dict = RunDirectory(out).read_config()
     config = TrainConfig.from_dict(config_dict)

@@ -43,7 +43,7 @@ def test_console_script_help_lists_subcommands():
 
 
 def test_drawn_paths_break_at_restarts_but_not_at_held_steps():
-    from polyrl.report.action_maps import broken_at_jumps
+    from polyrl.reporting.action_maps import broken_at_jumps
 
     walk = np.cumsum(np.full((20, 2), 0.01), axis=0)
     held = np.repeat(walk[-1:], 30, axis=0)  # a point pinned at a wall: steps of zero

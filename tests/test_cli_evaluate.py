@@ -26,7 +26,7 @@ from polyrl.integrations import SB3_MODEL
 from polyrl.integrations.policy_evaluation import EVALUATION_FILE
 from polyrl.integrations.sb3_baselines import AGENTS, train_sb3
 from polyrl.integrations.sb3_policy import SB3Policy
-from polyrl.train.run_dir import RunDirectory
+from polyrl.training.run_dir import RunDirectory
 
 SRC = Path(polyrl.__file__).resolve().parents[1]
 

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-from polyrl.train import TIMING_COLUMNS
-from polyrl.train.run_dir import RunDirectory
+from polyrl.training import TIMING_COLUMNS
+from polyrl.training.run_dir import RunDirectory
 
 COMMON = [
     "--env", "Pendulum-v1", "--preset", "fast", "--steps", "2000", "--seed", "4",

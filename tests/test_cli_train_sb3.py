@@ -5,7 +5,7 @@ from __future__ import annotations
 import csv
 
 from polyrl.cli.main import main
-from polyrl.report.run_records import load_runs
+from polyrl.reporting.run_records import load_runs
 
 TINY = [
     "--env",

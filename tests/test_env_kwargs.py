@@ -19,7 +19,7 @@ from polyrl.cli.main import main
 from polyrl.envs.kwargs import parse_env_kwarg
 from polyrl.experiments.grid import expand
 from polyrl.experiments.sweep_file import load_sweep
-from polyrl.train import TrainConfig, get_preset, load_toml, resolve_config
+from polyrl.training import TrainConfig, get_preset, load_toml, resolve_config
 
 PROBE_MODULE = "polyrl_test_probe_env"
 PROBE = f"{PROBE_MODULE}:ProbeConstant-v0"
@@ -113,7 +113,7 @@ def test_kwargs_reach_training_evaluation_and_polyrl_evaluate(probe, tmp_path, c
     assert main(["train", "--env", probe, *kwargs, *TINY, "--out", str(out)]) == 0
     assert "last evaluation return 1.25" in capsys.readouterr().out  # 5 steps of 0.25
     assert _config(out)["loop"]["env_kwargs"] == {"reward": 0.25, "length": 5}
-    rows = polyrl.train.RunDirectory(out).read_metrics()
+    rows = polyrl.training.RunDirectory(out).read_metrics()
     train_returns = {float(r["train_return"]) for r in rows if r["train_return"]}
     assert train_returns == {1.25}  # the training env's episodes too
     policy = json.loads((out / "policy-final.json").read_text())
@@ -131,7 +131,7 @@ def test_kwargs_reach_an_sb3_run_and_its_policy(probe, tmp_path):
     tiny.append("--no-progress")
     assert main(["train", *args, *tiny, "--hidden-sizes", "8,8", "--out", str(out)]) == 0
     assert _config(out)["loop"]["env_kwargs"] == {"reward": 0.5, "length": 4}
-    rows = polyrl.train.RunDirectory(out).read_metrics()
+    rows = polyrl.training.RunDirectory(out).read_metrics()
     assert [float(r["eval_return"]) for r in rows] == [2.0, 2.0]  # 4 steps of 0.5
     assert polyrl.load(out).env_kwargs == {"reward": 0.5, "length": 4}
 

@@ -14,8 +14,8 @@ import polyrl
 from polyrl.cli.main import main
 from polyrl.experiments.grid import expand
 from polyrl.experiments.sweep_file import load_sweep
-from polyrl.report.methods import group_by_method
-from polyrl.report.run_records import RunRecord
+from polyrl.reporting.methods import group_by_method
+from polyrl.reporting.run_records import RunRecord
 
 TINY = [
     "--env", "Pendulum-v1", "--steps", "300", "--eval-every", "150", "--eval-episodes", "1",

@@ -11,9 +11,9 @@ import pytest
 
 from polyrl.cli.main import main
 from polyrl.explore import make_explorer
-from polyrl.train import get_preset, resolve_config
-from polyrl.train.rollout import EnvRunner, TransitionBlock
-from polyrl.train.run_dir import RunDirectory
+from polyrl.training import get_preset, resolve_config
+from polyrl.training.rollout import EnvRunner, TransitionBlock
+from polyrl.training.run_dir import RunDirectory
 
 PENDULUM_TIME_LIMIT = 200  # Pendulum-v1 never terminates; it truncates at 200 steps
 

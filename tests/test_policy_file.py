@@ -20,7 +20,7 @@ from polyrl.agents import AgentSpec, config_for, get_learner
 from polyrl.agents.policy_file import RUN_POLICIES, Policy, load_policy, save_policy
 from polyrl.integrations import SB3_MODEL
 from polyrl.integrations.policy_evaluation import EVALUATION_FILE
-from polyrl.train.run_dir import RUN_FILES, RunDirectory
+from polyrl.training.run_dir import RUN_FILES, RunDirectory
 
 # An asymmetric box, so that scaling to the box is exercised on every dimension.
 SPEC = AgentSpec(obs_dim=5, action_dim=3, action_low=(-2.0, -1.0, 0.0), action_high=(2.0, 1.0, 3.0))
@@ -54,7 +54,7 @@ for path in sys.argv[3:]:
     out[policy.learner + "_single"] = np.stack([policy.act(o) for o in obs])
 np.savez(sys.argv[2], **out)
 # The policy needs no training code: neither the train layer nor a checkpoint reader.
-print(sorted(m for m in ("polyrl.train", "polyrl.train.checkpoint", "torch") if m in sys.modules))
+print(sorted(m for m in ("polyrl.training", "polyrl.training.checkpoint", "torch") if m in sys.modules))
 """
 
 

@@ -9,7 +9,7 @@ import pytest
 from polyrl.chain import persistent_walk
 from polyrl.explore import make_explorer
 from polyrl.explore.trace import action_persistence_length, summarise, visited_area
-from polyrl.train.pure_exploration import explore_env
+from polyrl.training.pure_exploration import explore_env
 
 
 def test_visited_area_counts_distinct_cells():

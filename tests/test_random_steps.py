@@ -7,13 +7,13 @@ import pytest
 from stable_baselines3.common.env_util import make_vec_env
 
 from polyrl.integrations.sb3_models import DDPGRandomStart
-from polyrl.train import checkpoint, get_preset, resolve_config, start_run
-from polyrl.train.config import LoopConfig
-from polyrl.train.environment import make_env
-from polyrl.train.launch import _fresh_state
-from polyrl.train.run_dir import CHECKPOINT
-from polyrl.train.run_state import checkpoint_contents
-from polyrl.train.seeding import Streams
+from polyrl.training import checkpoint, get_preset, resolve_config, start_run
+from polyrl.training.config import LoopConfig
+from polyrl.training.environment import make_env
+from polyrl.training.launch import _fresh_state
+from polyrl.training.run_dir import CHECKPOINT
+from polyrl.training.run_state import checkpoint_contents
+from polyrl.training.seeding import Streams
 
 
 @pytest.mark.parametrize(

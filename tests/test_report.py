@@ -12,10 +12,10 @@ from PIL import Image
 from scipy import stats
 
 from polyrl.cli.main import main
-from polyrl.train.config import resolve_config
-from polyrl.train.launch import start_run
-from polyrl.train.presets import get_preset
-from polyrl.train.run_dir import RunDirectory
+from polyrl.training.config import resolve_config
+from polyrl.training.launch import start_run
+from polyrl.training.presets import get_preset
+from polyrl.training.run_dir import RunDirectory
 
 TINY = {
     "loop": {

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from polyrl.report.statistics import aggregate, interval_estimates, probability_of_improvement
+from polyrl.reporting.statistics import aggregate, interval_estimates, probability_of_improvement
 
 # Twenty runs with distinct values, so that different resamples give different IQM bounds
 # (with five, the bounds take few values and two seeds can agree by chance).

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from polyrl.report.build import build_report
-from polyrl.report.sensitivity_section import SensitivityPoint, choose
-from polyrl.train.config import resolve_config
-from polyrl.train.launch import start_run
-from polyrl.train.presets import get_preset
+from polyrl.reporting.build import build_report
+from polyrl.reporting.sensitivity_section import SensitivityPoint, choose
+from polyrl.training.config import resolve_config
+from polyrl.training.launch import start_run
+from polyrl.training.presets import get_preset
 
 LOOP = {
     "steps": 300,
@@ -176,7 +176,7 @@ def test_the_tuning_rule_breaks_ties_by_training_return_then_the_default():
 
 
 def test_a_run_record_counts_the_training_episodes_that_ended(study):
-    from polyrl.report.run_records import load_runs
+    from polyrl.reporting.run_records import load_runs
 
     records, skipped = load_runs([study])
     assert not skipped and len(records) == len(TASKS) * 2 * 4
@@ -192,9 +192,9 @@ def test_the_strategy_alone_coverage_is_the_same_walked_by_two_processes(tmp_pat
     from collections import defaultdict
 
     from polyrl.experiments.coverage_study import exploration_trace
-    from polyrl.report.coverage_section import coverage_measure
-    from polyrl.report.run_records import load_runs
-    from polyrl.report.sensitivity_section import strategy_coverage
+    from polyrl.reporting.coverage_section import coverage_measure
+    from polyrl.reporting.run_records import load_runs
+    from polyrl.reporting.sensitivity_section import strategy_coverage
 
     task = "polyrl/Maze2D-v0"  # a task whose position the coverage measure reads
     for sigma in SIGMAS:
@@ -225,9 +225,9 @@ def test_the_strategy_alone_coverage_is_the_same_walked_by_two_processes(tmp_pat
 
 
 def test_a_polyrl_form_also_meets_the_best_baseline_on_its_own_learner(tmp_path):
-    from polyrl.report.document import Document
-    from polyrl.report.run_records import RunRecord
-    from polyrl.report.suite_aggregate import suite_aggregate_section
+    from polyrl.reporting.document import Document
+    from polyrl.reporting.run_records import RunRecord
+    from polyrl.reporting.suite_aggregate import suite_aggregate_section
 
     # Final returns per (task, method, seed): SAC's uniform warm-up is the best baseline,
     # pink noise the best one on DDPG, the learner of the PolyRL form.

@@ -10,8 +10,8 @@ from stable_baselines3.common.env_util import make_vec_env
 
 from polyrl.explore import make_explorer
 from polyrl.integrations.sb3_baselines import SACWithWarmup, train_sb3
-from polyrl.train.external_learners import DEFAULT_EXPLORERS
-from polyrl.train.run_dir import METRICS_COLUMNS, RunDirectory
+from polyrl.training.external_learners import DEFAULT_EXPLORERS
+from polyrl.training.run_dir import METRICS_COLUMNS, RunDirectory
 
 TINY = {"learning_starts": 100, "batch_size": 32, "policy_kwargs": {"net_arch": [16, 16]}}
 

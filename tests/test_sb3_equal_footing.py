@@ -14,10 +14,10 @@ from polyrl.experiments.grid import expand
 from polyrl.experiments.sweep_file import load_sweep
 from polyrl.integrations import SB3_AGENTS
 from polyrl.integrations.sb3_models import AGENTS
-from polyrl.train.environment import make_env
-from polyrl.train.evaluation import Evaluator
-from polyrl.train.external_learners import SB3_TWINS
-from polyrl.train.seeding import Streams
+from polyrl.training.environment import make_env
+from polyrl.training.evaluation import Evaluator
+from polyrl.training.external_learners import SB3_TWINS
+from polyrl.training.seeding import Streams
 
 # One config file for both runs: every learner setting differs from the presets'.
 CONFIG = """

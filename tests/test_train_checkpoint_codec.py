@@ -18,9 +18,9 @@ import pytest
 from polyrl import replay
 from polyrl.agents import AgentSpec, Batch, config_for, get_learner, learner_names
 from polyrl.explore import explorer_names, make_explorer
-from polyrl.train import checkpoint, state_decoding, state_encoding, state_format
-from polyrl.train.rollout import TransitionBlock
-from polyrl.train.run_dir import CHECKPOINT, LEGACY_CHECKPOINT
+from polyrl.training import checkpoint, state_decoding, state_encoding, state_format
+from polyrl.training.rollout import TransitionBlock
+from polyrl.training.run_dir import CHECKPOINT, LEGACY_CHECKPOINT
 
 SPEC = AgentSpec(obs_dim=3, action_dim=2, action_low=(-1.0, -1.0), action_high=(1.0, 1.0))
 OBS = np.random.default_rng(0).normal(size=(2, 5))

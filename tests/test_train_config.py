@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from polyrl.train import LoopConfig, get_preset, load_toml, resolve_config
-from polyrl.train.config import TrainConfig
+from polyrl.training import LoopConfig, get_preset, load_toml, resolve_config
+from polyrl.training.config import TrainConfig
 
 
 def test_paper_preset_holds_every_number_of_the_paper() -> None:

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from polyrl.agents import get_learner
-from polyrl.train import (
+from polyrl.training import (
     RunDirectory,
     checkpoint,
     get_preset,
@@ -22,8 +22,8 @@ from polyrl.train import (
     start_run,
     state_decoding,
 )
-from polyrl.train.environment import agent_spec, make_env
-from polyrl.train.seeding import Streams
+from polyrl.training.environment import agent_spec, make_env
+from polyrl.training.seeding import Streams
 
 SMALL_NETWORKS = {"hidden_sizes": (64, 64), "batch_size": 64}
 PENDULUM = {

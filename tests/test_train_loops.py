@@ -7,7 +7,7 @@ import pytest
 
 from polyrl.agents import learner_names
 from polyrl.explore import explorer_names
-from polyrl.train import RunDirectory, get_preset, resolve_config, start_run
+from polyrl.training import RunDirectory, get_preset, resolve_config, start_run
 
 STEP_SIZE = 0.0004  # b0: consecutive actions of one chain are this far apart, at most
 

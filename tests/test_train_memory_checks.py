@@ -12,10 +12,10 @@ from polyrl import replay
 from polyrl.agents import get_learner
 from polyrl.checks import machine_memory
 from polyrl.cli.main import main
-from polyrl.train import LoopConfig, get_preset, resolve_config
-from polyrl.train.environment import agent_spec, make_env
-from polyrl.train.memory import estimate
-from polyrl.train.untrained import UntrainedRunWarning
+from polyrl.training import LoopConfig, get_preset, resolve_config
+from polyrl.training.environment import agent_spec, make_env
+from polyrl.training.memory import estimate
+from polyrl.training.untrained import UntrainedRunWarning
 
 PENDULUM = ["train", "--env", "Pendulum-v1", "--preset", "fast", "--no-progress"]
 

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import pytest
 
-import polyrl.train.launch as launch
-from polyrl.train import get_preset, resolve_config, start_run
-from polyrl.train.session import TrainingSession
+import polyrl.training.launch as launch
+from polyrl.training import get_preset, resolve_config, start_run
+from polyrl.training.session import TrainingSession
 
 
 @pytest.fixture

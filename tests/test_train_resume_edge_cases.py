@@ -8,7 +8,7 @@ from pathlib import Path
 
 import polyrl
 from polyrl.cli.main import main
-from polyrl.train import TIMING_COLUMNS, RunDirectory
+from polyrl.training import TIMING_COLUMNS, RunDirectory
 
 TINY = {
     "preset": "fast", "explorer": "gaussian", "agent": "ddpg", "steps": 1000, "seed": 3,

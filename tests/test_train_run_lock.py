@@ -12,7 +12,7 @@ import threading
 import time
 from pathlib import Path
 
-from polyrl.train.run_lock import LOCK, RunLock, held
+from polyrl.training.run_lock import LOCK, RunLock, held
 
 # A run far longer than the test: it is stopped with SIGTERM at the end.
 LONG = [

@@ -6,9 +6,9 @@ import csv
 
 import pytest
 
-from polyrl.report.build import build_report
-from polyrl.train import get_preset, resolve_config, start_run
-from polyrl.train.run_dir import ACCOUNTING_COLUMNS, RunDirectory
+from polyrl.reporting.build import build_report
+from polyrl.training import get_preset, resolve_config, start_run
+from polyrl.training.run_dir import ACCOUNTING_COLUMNS, RunDirectory
 
 # Algorithm 1 in two cycles of E = 200 exploration and T = 300 policy steps; both buffers
 # train once they hold more than 250 transitions.

@@ -2,47 +2,24 @@
 
 Exploratory actions follow a locally self-avoiding random walk, a freely-rotating polymer
 chain whose persistence length sets how long the walk keeps its direction (PolyRL).
+
+    import polyrl
+    run = polyrl.train("Hopper-v5", explorer="polyrl", agent="ddpg", preset="fast",
+                       steps=20_000, seed=0, out="runs/h0")
+    policy = polyrl.load("runs/h0")
+
+The package's functions are ``polyrl.api``'s; importing them loads neither JAX nor torch.
 """
 
 from __future__ import annotations
 
-import importlib as _importlib
-import os as _os
-from typing import TYPE_CHECKING
-
 from polyrl.envs.registration import register_envs as _register_envs
-
-if TYPE_CHECKING:
-    from polyrl.agents.policy_file import Policy
-    from polyrl.integrations.sb3_policy import SB3Policy
-
-__version__ = "0.1.0"
+from polyrl.version import __version__
 
 # Registers the polyrl gymnasium ids (polyrl/Maze2D-v0, polyrl/Sparse*-v0) by entry-point
 # strings: this imports gymnasium, but neither MuJoCo nor the environment modules.
 _register_envs()
 
+from polyrl.api import load, report, resume, sweep, train  # noqa: E402  (after registering)
 
-def load(path: str | _os.PathLike, policy: str = "final") -> Policy | SB3Policy:
-    """A trained policy, ready to act: ``polyrl.load("runs/hopper").act(obs)``.
-
-    ``path`` is a run directory (its ``policy-final``, or ``policy-best`` with
-    ``policy="best"``; an SB3 run's model.zip) or a policy file. See
-    ``polyrl.integrations.loading.load``.
-    """
-    # Imported here so that `import polyrl` loads neither JAX nor torch.
-    from polyrl.integrations.loading import load as load_any
-
-    return load_any(path, policy=policy)
-
-
-def __getattr__(name: str) -> object:
-    # polyrl.sweep and polyrl.resume, imported when first used so that `import polyrl`
-    # stays light; polyrl.train and polyrl.report are the callable subpackages themselves.
-    if name in ("sweep", "resume"):
-        from polyrl import api
-
-        return getattr(api, name)
-    if name in ("train", "report"):
-        return _importlib.import_module(f"polyrl.{name}")
-    raise AttributeError(f"module 'polyrl' has no attribute {name!r}")
+__all__ = ["__version__", "load", "report", "resume", "sweep", "train"]

@@ -29,16 +29,16 @@ from polyrl.checks import (
     unknown_name_message,
 )
 from polyrl.integrations import SB3_AGENTS
-from polyrl.train import DEFAULT_PRESET, LoopConfig, get_preset, load_toml, resolve_config
-from polyrl.train.config import (
+from polyrl.training import DEFAULT_PRESET, LoopConfig, get_preset, load_toml, resolve_config
+from polyrl.training.config import (
     LOOP_FIELDS,
     RENAMED_LOOP_FIELDS,
     agent_fields,
     explorer_params,
     merge_layers,
 )
-from polyrl.train.environment import check_env
-from polyrl.train.external_learners import default_explorer, is_external, refuse_inexpressible
+from polyrl.training.environment import check_env
+from polyrl.training.external_learners import default_explorer, is_external, refuse_inexpressible
 
 Sections = dict[str, dict[str, Any]]
 
@@ -88,7 +88,7 @@ def train(
         force: overwrite the run already in ``out``.
         progress: draw a progress bar on stderr.
         callback: for polyrl's own learners, called at each evaluation and checkpoint
-            with a ``polyrl.train.session.RunEvent``; returning False stops the run.
+            with a ``polyrl.training.session.RunEvent``; returning False stops the run.
         **settings: any setting of ``polyrl train`` (``explorer``, ``agent``, ``steps``,
             ``seed``, ``env_kwargs`` (a dict of the task's keyword arguments), learner
             and strategy settings, ...).
@@ -124,7 +124,7 @@ def train_from_layers(
     config = resolve_config(preset_values, file_values, given)
     check_env(config.loop.env, config.loop.env_kwargs)
     # Imported once the settings are valid: the loops import JAX.
-    from polyrl.train.launch import start_run as _start_run
+    from polyrl.training.launch import start_run as _start_run
 
     result = _start_run(config, out, force=force, progress=progress, callback=callback)
     return Run(result.path, result.env_step, result.last_eval, result.sps)
@@ -138,13 +138,13 @@ def train_config(
     if is_external(config.loop.agent):
         # Imported here: torch and SB3 load only for these runs.
         from polyrl.integrations.sb3_baselines import train_sb3_config
-        from polyrl.train.run_lock import held
+        from polyrl.training.run_lock import held
 
         with held(out, "--out"):  # one process per run directory, as for polyrl's learners
             train_sb3_config(config, Path(out), force=force, progress=progress)
         status = _status(Path(out))
         return Run(Path(out), int(status["env_step"]), status.get("last_eval"), None)
-    from polyrl.train.launch import start_run as _start_run
+    from polyrl.training.launch import start_run as _start_run
 
     result = _start_run(config, out, force=force, progress=progress)
     return Run(result.path, result.env_step, result.last_eval, result.sps)
@@ -152,7 +152,7 @@ def train_config(
 
 def resume(out: str | os.PathLike, *, progress: bool = True, callback: Any = None) -> Run:
     """Continue the run in ``out`` from its last checkpoint (``polyrl train --resume``)."""
-    from polyrl.train.launch import resume_run as _resume_run
+    from polyrl.training.launch import resume_run as _resume_run
 
     result = _resume_run(out, progress=progress, callback=callback)
     return Run(result.path, result.env_step, result.last_eval, result.sps)
@@ -218,11 +218,25 @@ def sweep(
     return run_sweep(store, runs, file, engine, retry_failed=retry_failed, progress=progress)
 
 
+def load(path: str | os.PathLike, policy: str = "final") -> Any:
+    """A trained policy, ready to act: ``polyrl.load("runs/hopper").act(obs)``.
+
+    ``path`` is a run directory (its ``policy-final``, or ``policy-best`` with
+    ``policy="best"``; an SB3 run's model.zip) or a policy file. Returns a
+    ``polyrl.agents.policy_file.Policy`` or a ``polyrl.integrations.sb3_policy.SB3Policy``
+    (see ``polyrl.integrations.loading.load``).
+    """
+    # Imported here so that `import polyrl` loads neither JAX nor torch.
+    from polyrl.integrations.loading import load as load_any
+
+    return load_any(path, policy=policy)
+
+
 def report(*paths: str | os.PathLike, out: str | os.PathLike = "report") -> Any:
     """Figures, tables and statistics of run and sweep directories (``polyrl report``);
     returns what it wrote (``html`` and ``markdown`` paths) and the runs it left out or
-    flagged (``polyrl.report.build.BuiltReport``)."""
-    from polyrl.report.build import build_report
+    flagged (``polyrl.reporting.build.BuiltReport``)."""
+    from polyrl.reporting.build import build_report
 
     return build_report([Path(p) for p in paths], Path(out))
 
@@ -241,7 +255,7 @@ def _train_sb3(
 ) -> Run:
     """Train a Stable-Baselines3 baseline into a run directory of polyrl's format, from
     the same layers and resolved config as a JAX run of its twin learner
-    (``polyrl.train.external_learners``)."""
+    (``polyrl.training.external_learners``)."""
     refuse_inexpressible(agent, merge_layers({}, file_values, given_values))
     config = resolve_config(preset_values, file_values, given_values)
     check_env(config.loop.env, config.loop.env_kwargs)
@@ -249,6 +263,6 @@ def _train_sb3(
 
 
 def _status(path: Path) -> dict[str, Any]:
-    from polyrl.train import RunDirectory
+    from polyrl.training import RunDirectory
 
     return RunDirectory(path).status() or {}

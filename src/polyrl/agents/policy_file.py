@@ -32,7 +32,8 @@ import jax.numpy as jnp
 import numpy as np
 from flax import serialization
 
-from polyrl import __version__, atomic
+from polyrl import atomic
+from polyrl.version import __version__
 from polyrl.agents.base import AgentSpec
 from polyrl.agents.networks import DeterministicActor, GaussianActor, scale_to_box
 from polyrl.agents.registry import get_learner, learner_names

@@ -92,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
         print("no completed run: no report written")
         return 1
     # Imported here: the report's plotting stack loads only when a report is written.
-    from polyrl.report.build import build_report
+    from polyrl.reporting.build import build_report
 
     report = build_report(
         [out],
@@ -177,9 +177,9 @@ def _reproduce(suite: SuiteRuns, args: argparse.Namespace):
 def _opening(suite: SuiteRuns, args: argparse.Namespace, study: Path):
     """The report's first blocks: which suite, which budget, the command, and in the maze
     the training episodes that found the goal."""
-    from polyrl.report.coverage_section import goal_episodes_section
-    from polyrl.report.methods import group_by_method
-    from polyrl.report.run_records import load_runs
+    from polyrl.reporting.coverage_section import goal_episodes_section
+    from polyrl.reporting.methods import group_by_method
+    from polyrl.reporting.run_records import load_runs
 
     command = _command(suite, args)
 

@@ -57,8 +57,8 @@ POSITION_COPIES = 6
 def run(args: argparse.Namespace) -> int:
     # Imported here, not at the top: `polyrl --help` builds every command's options and
     # must not wait for matplotlib.
-    from polyrl.report.action_maps import action_heatmap
-    from polyrl.report.chain_plots import correlation_figure
+    from polyrl.reporting.action_maps import action_heatmap
+    from polyrl.reporting.chain_plots import correlation_figure
 
     if args.steps < 2:
         raise ValueError(f"--steps must be an integer >= 2, got {args.steps}")

@@ -76,10 +76,10 @@ def run(args: argparse.Namespace) -> int:
     # Imported here, not at the top: `polyrl --help` builds every command's options and
     # must not wait for matplotlib or the training stack.
     from polyrl.experiments.coverage_study import explore_strategies
-    from polyrl.report.build import build_report
-    from polyrl.report.coverage_section import goal_episodes_section, state_coverage_section
-    from polyrl.report.methods import group_by_method
-    from polyrl.report.run_records import load_runs
+    from polyrl.reporting.build import build_report
+    from polyrl.reporting.coverage_section import goal_episodes_section, state_coverage_section
+    from polyrl.reporting.methods import group_by_method
+    from polyrl.reporting.run_records import load_runs
 
     seeds = require_int_at_least("--seeds", args.seeds, 1)
     steps = require_int_at_least("--steps", args.steps, 1000)

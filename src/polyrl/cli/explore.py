@@ -29,8 +29,8 @@ from polyrl.cli.env_kwargs import add_env_kwargs
 from polyrl.envs import position_xy
 from polyrl.explore import explorer_names, make_explorer
 from polyrl.explore.trace import summarise
-from polyrl.train.environment import check_env
-from polyrl.train.run_dir import RunDirectory
+from polyrl.training.environment import check_env
+from polyrl.training.run_dir import RunDirectory
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -113,9 +113,9 @@ def make_env(env_id: str, env_kwargs: dict[str, Any]):
 def run(args: argparse.Namespace) -> int:
     # Imported here, not at the top: `polyrl --help` builds every command's options and
     # must not wait for JAX (the seeded streams) or matplotlib.
-    from polyrl.report.action_maps import action_heatmap
-    from polyrl.train.pure_exploration import explore_env
-    from polyrl.train.seeding import Streams
+    from polyrl.reporting.action_maps import action_heatmap
+    from polyrl.training.pure_exploration import explore_env
+    from polyrl.training.seeding import Streams
 
     steps = require_int_at_least("--steps", args.steps, 2)
     out = require_output_dir("--out", args.out)

@@ -5,9 +5,9 @@ and ``run(args) -> int``. Bad input raises ``UsageError`` (or ``ValueError`` fro
 layer's checks) before any work starts; it is printed as one line and exits with 2. A file
 that cannot be written (``polyrl.atomic.WriteError``: a full disk, say) is printed as one
 line naming the file and exits with 1. A run whose learning diverged (a
-``FloatingPointError``: ``polyrl.train.divergence``) is one line, exit 1. Ctrl-C or
+``FloatingPointError``: ``polyrl.training.divergence``) is one line, exit 1. Ctrl-C or
 SIGTERM during a run is one line saying where it stopped and how to continue, exit 130
-or 143 (``polyrl.train.interruption``). polyrl's own warnings (a run that will never
+or 143 (``polyrl.training.interruption``). polyrl's own warnings (a run that will never
 train, say) are one line each, ``polyrl COMMAND: warning: ...``.
 """
 
@@ -20,7 +20,7 @@ import warnings
 from collections.abc import Sequence
 from typing import Any
 
-from polyrl import __version__
+from polyrl.version import __version__
 from polyrl.atomic import WriteError
 
 # (name, module, one-line help), in the order --help lists them.

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from polyrl.checks import require_output_dir
-from polyrl.report.run_identity import conflict_message
+from polyrl.reporting.run_identity import conflict_message
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -21,7 +21,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     # Imported here, not at the top: `polyrl --help` builds every command's options and
     # must not wait for matplotlib.
-    from polyrl.report.build import build_report
+    from polyrl.reporting.build import build_report
 
     out = require_output_dir("--out", args.out)
     report = build_report(list(args.paths), out)

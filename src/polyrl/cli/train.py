@@ -24,13 +24,13 @@ from polyrl.checks import require_output_dir
 from polyrl.cli.env_kwargs import add_env_kwargs
 from polyrl.explore import explorer_names
 from polyrl.integrations import SB3_AGENTS
-from polyrl.train import (
+from polyrl.training import (
     DEFAULT_PRESET,
     PRESETS,
     LoopConfig,
     load_toml,
 )
-from polyrl.train.config import (
+from polyrl.training.config import (
     LOOP_FIELDS,
     agent_fields,
     explorer_param_help,

@@ -7,7 +7,7 @@ every node must see that directory at the same path (a shared filesystem).
 
 A local run's process has a session of its own, so that Ctrl-C in the terminal reaches
 the sweep alone; the sweep then passes one SIGINT to each run (``interrupt``), which stops
-at a safe point and says interrupted (``polyrl.train.interruption``).
+at a safe point and says interrupted (``polyrl.training.interruption``).
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from polyrl.checks import require_int_at_least, unknown_name_message
 BACKENDS = ("local", "ray")
 RAY_CONNECT_TIMEOUT_S = 10.0
 # How long an interrupted sweep waits for its runs to reach a safe point and stop; they
-# take at most polyrl.train.interruption.BOUNDARY_WAIT_S and a checkpoint.
+# take at most polyrl.training.interruption.BOUNDARY_WAIT_S and a checkpoint.
 INTERRUPT_WAIT_S = 60.0
 # The run processes this process started and has not seen end.
 _CHILDREN: set[subprocess.Popen] = set()

@@ -1,7 +1,7 @@
 """Where each strategy alone takes the agent: pure exploration, equal budgets, many seeds.
 
 Each strategy drives the task with no learning, through the training loops' own env runner
-(``polyrl.train.pure_exploration``), for the same number of steps per seed, with the
+(``polyrl.training.pure_exploration``), for the same number of steps per seed, with the
 parameters a run of it would use. There is no policy, so noise strategies act around a
 zero action (in training they act around the actor's action, which moves as it learns);
 chain strategies follow their chain, as in their exploration phases.
@@ -16,8 +16,8 @@ import gymnasium
 from polyrl.checks import require_int_at_least
 from polyrl.explore import make_explorer
 from polyrl.explore.trace import ExplorationTrace
-from polyrl.train.pure_exploration import explore_env
-from polyrl.train.seeding import Streams
+from polyrl.training.pure_exploration import explore_env
+from polyrl.training.seeding import Streams
 
 
 def explore_strategies(

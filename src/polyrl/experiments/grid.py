@@ -1,7 +1,7 @@
 """Expanding a sweep into runs: one validated config and one directory name per point.
 
 An ``sb3-*`` learner is an axis value like any other: its point is validated as the
-``TrainConfig`` of an SB3 run (``polyrl.train.external_learners``). The base's and the
+``TrainConfig`` of an SB3 run (``polyrl.training.external_learners``). The base's and the
 axes' settings SB3 has no name for (Algorithm 1's phases, say) do not apply to it, as a
 strategy parameter does not apply to a strategy without it; its config.json lists them as
 not applied.
@@ -16,16 +16,16 @@ from typing import Any
 
 from polyrl.experiments.sweep_file import SweepSpec
 from polyrl.explore.base import strategy_values
-from polyrl.train.config import (
+from polyrl.training.config import (
     LoopConfig,
     TrainConfig,
     agent_fields,
     explorer_params,
     resolve_config,
 )
-from polyrl.train.environment import check_env
-from polyrl.train.external_learners import default_explorer, inexpressible, is_external
-from polyrl.train.presets import get_preset
+from polyrl.training.environment import check_env
+from polyrl.training.external_learners import default_explorer, inexpressible, is_external
+from polyrl.training.presets import get_preset
 
 # The axes that name a run first, in this order; the others follow alphabetically.
 _LEADING = ("env", "explorer", "agent")

@@ -1,7 +1,7 @@
 """The sweep directory: the manifest of runs and each run's state on disk.
 
     SWEEP_DIR/manifest.json          run name -> grid point and resolved config
-    SWEEP_DIR/runs/NAME/             one run directory per point (polyrl.train.run_dir)
+    SWEEP_DIR/runs/NAME/             one run directory per point (polyrl.training.run_dir)
     SWEEP_DIR/runs/NAME/.lock        held (flock) by the process running that run
 
 The state of a run is read from its files, never kept in memory only, so a sweep killed
@@ -26,8 +26,8 @@ from typing import Any
 
 from polyrl import atomic
 from polyrl.experiments.grid import RunPoint
-from polyrl.train.run_dir import RunDirectory
-from polyrl.train.run_lock import LOCK
+from polyrl.training.run_dir import RunDirectory
+from polyrl.training.run_lock import LOCK
 
 MANIFEST = "manifest.json"
 RUN_STATES = ("pending", "running", "interrupted", "completed", "failed")

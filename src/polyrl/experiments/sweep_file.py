@@ -34,14 +34,14 @@ from typing import Any
 
 from polyrl.agents import learner_names
 from polyrl.checks import unknown_name_message
-from polyrl.train.config import (
+from polyrl.training.config import (
     LOOP_FIELDS,
     agent_fields,
     explorer_params,
     read_toml,
     split_sections,
 )
-from polyrl.train.presets import PRESETS
+from polyrl.training.presets import PRESETS
 
 TOP_KEYS = ("preset", "base", "grid")
 DEFAULT_PRESET = "fast"

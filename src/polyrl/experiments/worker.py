@@ -18,8 +18,8 @@ import signal
 import sys
 
 from polyrl.experiments.store import SweepStore
-from polyrl.train.run_dir import CONFIG, RunDirectory
-from polyrl.train.run_lock import RunLock
+from polyrl.training.run_dir import CONFIG, RunDirectory
+from polyrl.training.run_lock import RunLock
 
 EXIT_COMPLETED, EXIT_FAILED, EXIT_BUSY, EXIT_INTERRUPTED = 0, 1, 3, 4
 PR_SET_PDEATHSIG = 1
@@ -47,9 +47,9 @@ def run_one(sweep_dir: str, name: str) -> int:
     run_dir = RunDirectory(path)
     try:
         # Imported here: the training stack (JAX) loads only in the process that trains.
-        from polyrl.train.config import TrainConfig
-        from polyrl.train.external_learners import is_external
-        from polyrl.train.launch import resume_run
+        from polyrl.training.config import TrainConfig
+        from polyrl.training.external_learners import is_external
+        from polyrl.training.launch import resume_run
 
         config = TrainConfig.from_dict(store.config_of(name))
         # An SB3 run keeps no checkpoint: it starts over.
@@ -63,7 +63,7 @@ def run_one(sweep_dir: str, name: str) -> int:
             # Only this run's own status (a failure before it wrote its config) is there.
             train_config(config, path, force=True, progress=False)
         return EXIT_COMPLETED
-    except KeyboardInterrupt:  # the run wrote its status (polyrl.train.interruption)
+    except KeyboardInterrupt:  # the run wrote its status (polyrl.training.interruption)
         return EXIT_INTERRUPTED
     except Exception as err:
         status = run_dir.status() if (path / "status.json").exists() else None

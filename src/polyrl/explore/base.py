@@ -54,7 +54,7 @@ class Explorer(Protocol):
         Only a chain with the paper's ``restart`` boundary reports any: it has replaced
         such an action by the start A_0 of a new chain. Algorithm 1 (lines 14-16) ends the
         episode there, so the env runner ends it and takes A_0 as the first action of the
-        next (``polyrl.train.rollout``). Always False for strategies without walls.
+        next (``polyrl.training.rollout``). Always False for strategies without walls.
         """
 
 

@@ -1,6 +1,6 @@
 """What one env saw under pure exploration, and the measures reported from it.
 
-The trace is made by ``polyrl.train.pure_exploration.explore_env``; ``polyrl explore``
+The trace is made by ``polyrl.training.pure_exploration.explore_env``; ``polyrl explore``
 and the coverage benchmark report ``summarise`` of it.
 """
 

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 from polyrl.agents.policy_file import RUN_POLICIES, Policy, load_policy, policy_stem
 from polyrl.checks import require_choice
 from polyrl.integrations import SB3_MODEL
-from polyrl.train.run_dir import CONFIG
+from polyrl.training.run_dir import CONFIG
 
 if TYPE_CHECKING:
     from polyrl.integrations.sb3_policy import SB3Policy

@@ -2,9 +2,9 @@
 
 ``train_sb3`` trains SB3's DDPG, TD3 or SAC, or sb3-contrib's TRPO (the paper's other
 reference learner), on one gymnasium task and writes its run directory through
-``polyrl.train.run_dir.RunDirectory``, exactly as polyrl's own loop does: config.json (the
+``polyrl.training.run_dir.RunDirectory``, exactly as polyrl's own loop does: config.json (the
 resolved settings), metrics.csv (a row every ``log_every`` steps, the columns of
-``polyrl.train.run_dir.METRICS_COLUMNS``, blank where a value does not apply),
+``polyrl.training.run_dir.METRICS_COLUMNS``, blank where a value does not apply),
 status.json and, at the end, model.zip (the trained model, ``SB3_MODEL``, which
 ``polyrl.load`` reads back), each written atomically. It is evaluated by polyrl's own
 ``Evaluator`` on the run's ``eval_env`` stream, as a JAX run is. ``train_sb3_config``
@@ -47,12 +47,12 @@ from polyrl.integrations.sb3 import action_noise_for
 from polyrl.integrations.sb3_models import AGENTS, TRAINED, SACWithWarmup, save_model
 from polyrl.integrations.sb3_run_recorder import RunRecorder
 from polyrl.integrations.sb3_settings import sb3_arguments
-from polyrl.train.config import TrainConfig
-from polyrl.train.environment import check_env, make_env
-from polyrl.train.evaluation import Evaluator
-from polyrl.train.external_learners import DEFAULT_EXPLORERS, not_applied
-from polyrl.train.run_dir import RunDirectory
-from polyrl.train.seeding import Streams
+from polyrl.training.config import TrainConfig
+from polyrl.training.environment import check_env, make_env
+from polyrl.training.evaluation import Evaluator
+from polyrl.training.external_learners import DEFAULT_EXPLORERS, not_applied
+from polyrl.training.run_dir import RunDirectory
+from polyrl.training.seeding import Streams
 
 __all__ = ["AGENTS", "SACWithWarmup", "train_sb3", "train_sb3_config"]
 
@@ -135,7 +135,7 @@ def train_sb3(
         env_id: a gymnasium id with a Box action space, or ``module:id``.
         steps: env steps to train for, >= 1.
         seed: the run's seed, split into polyrl's named streams
-            (``polyrl.train.seeding``): ``networks`` seeds SB3, which draws its networks,
+            (``polyrl.training.seeding``): ``networks`` seeds SB3, which draws its networks,
             its sampling and its training env's resets from that one seed; ``explorer``
             the exploration strategy; ``eval_env`` the evaluation episodes' resets;
             ``random_actions`` the uniform actions of the first ``random_steps``.

@@ -20,7 +20,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 
 from polyrl.explore import Explorer
 from polyrl.integrations import SB3_AGENTS, SB3_MODEL
-from polyrl.train.run_dir import RunDirectory
+from polyrl.training.run_dir import RunDirectory
 
 AGENTS: dict[str, type[BaseAlgorithm]] = dict(zip(SB3_AGENTS, (DDPG, TD3, SAC, TRPO), strict=True))
 

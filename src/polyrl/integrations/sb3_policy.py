@@ -18,7 +18,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from polyrl.checks import require_choice
 from polyrl.integrations import SB3_AGENTS, SB3_MODEL
 from polyrl.integrations.sb3_baselines import AGENTS
-from polyrl.train.run_dir import RunDirectory
+from polyrl.training.run_dir import RunDirectory
 
 
 class SB3Policy:

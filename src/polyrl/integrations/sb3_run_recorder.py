@@ -1,7 +1,7 @@
 """The Stable-Baselines3 callback that writes a baseline run's metrics rows and status, as
 polyrl's own loop does (``polyrl.integrations.sb3_baselines``).
 
-Rows and evaluations follow the JAX session's schedule (``polyrl.train.session``): a row
+Rows and evaluations follow the JAX session's schedule (``polyrl.training.session``): a row
 every ``log_every`` env steps and at the end, an evaluation every ``eval_every`` steps and
 at the end, by polyrl's own ``Evaluator`` (K episodes of the deterministic policy, each
 reset seeded from the run's ``eval_env`` stream, at most ``eval_max_steps`` steps). So an
@@ -20,8 +20,8 @@ from tqdm import tqdm
 
 from polyrl.explore import Explorer, end_episodes
 from polyrl.integrations.sb3_models import update_counts
-from polyrl.train.evaluation import Evaluator
-from polyrl.train.run_dir import PHASES, RunDirectory
+from polyrl.training.evaluation import Evaluator
+from polyrl.training.run_dir import PHASES, RunDirectory
 
 
 class RunRecorder(BaseCallback):
@@ -30,7 +30,7 @@ class RunRecorder(BaseCallback):
     Each row holds the evaluation at its step (where one ran), the mean return of the
     training episodes that ended in the interval, the learner's latest losses, the
     interval's env steps per second (evaluation time left out) and the accounting
-    columns (``polyrl.train.run_dir.ACCOUNTING_COLUMNS``).
+    columns (``polyrl.training.run_dir.ACCOUNTING_COLUMNS``).
 
     Args:
         run_dir: the run directory.

@@ -1,7 +1,7 @@
 """A resolved polyrl config as the arguments of a Stable-Baselines3 run.
 
 An SB3 run takes everything SB3 has a name for from the same ``TrainConfig`` a JAX run of
-its twin learner would use (``polyrl.train.external_learners``):
+its twin learner would use (``polyrl.training.external_learners``):
 
     batch_size, gamma, tau            the same names
     actor_lr = critic_lr               learning_rate (SB3 has one rate; unequal rates are
@@ -28,7 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from polyrl.train.config import TrainConfig
+from polyrl.training.config import TrainConfig
 
 
 @dataclass(frozen=True)

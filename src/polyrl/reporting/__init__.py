@@ -1,0 +1,1 @@
+"""Figures, tables and statistics from walks and run directories."""

@@ -1,0 +1,359 @@
+"""``build_report``: figures, tables and their data from any set of runs.
+
+For each task: learning curves with 95% bootstrap bands, exploratory action heatmaps
+(first and last exploration phase), state coverage maps where runs recorded positions,
+chain diagnostics for PolyRL runs, a table of final returns (IQM with a 95% stratified
+bootstrap CI, median, mean; rliable) with the accounting of updates and env steps per
+phase beside it, the probability of improvement of each PolyRL
+variant over each baseline, and the paper's benchmark table beside our maxima. Every
+figure and table has its numbers in a CSV beside it. Copies of one run are counted once
+and listed; runs of one config and seed with different results are kept and flagged
+(``polyrl.reporting.run_identity``).
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from polyrl import atomic
+from polyrl.reporting import figures
+from polyrl.reporting.accounting_section import accounting_table
+from polyrl.reporting.document import Document
+from polyrl.reporting.exploration_section import exploration_figures
+from polyrl.reporting.methods import group_by_method, is_polyrl
+from polyrl.reporting.outputs import save, write_csv
+from polyrl.reporting.paper_benchmarks import PAPER_MAX_RETURNS, paper_task
+from polyrl.reporting.run_identity import conflict_message, distinct_runs
+from polyrl.reporting.run_records import RunRecord, load_runs
+from polyrl.reporting.sensitivity_section import sensitivity_section, strategy_coverage
+from polyrl.reporting.statistics import aggregate, mean_band, probability_of_improvement
+from polyrl.reporting.suite_aggregate import suite_aggregate_section
+
+
+@dataclass(frozen=True)
+class BuiltReport:
+    """What ``build_report`` wrote, and what it left out or flagged on the way.
+
+    Attributes:
+        html, markdown: the paths of report.html and report.md.
+        skipped: (run directory, reason) for each run not reported.
+        duplicates: (dropped copy, the run counted in its place).
+        conflicts: groups of runs with one config and seed but different results.
+        against_best_baseline: across the tasks (a report of two or more), each PolyRL
+            method's P(method > best baseline) with its 95% CI, (p, low, high).
+    """
+
+    html: Path
+    markdown: Path
+    skipped: list[tuple[Path, str]]
+    duplicates: list[tuple[Path, Path]]
+    conflicts: list[list[Path]]
+    against_best_baseline: dict[str, tuple[float, float, float]]
+
+
+def build_report(
+    paths: list[Path],
+    out: Path,
+    *,
+    opening: Callable[[Document, Path], None] | None = None,
+    reproduce: Callable[[RunRecord], str] | None = None,
+    coverage_steps: int = 0,
+    coverage_seeds: int = 3,
+    workers: int = 1,
+) -> BuiltReport:
+    """Write report.md, report.html, PNG figures and CSV data into ``out``.
+
+    ``opening(doc, out)``, where given, writes the report's first blocks (and any files
+    they show into ``out``) before the per-task sections: what a study is, or the figure a
+    reader wants first. ``reproduce(run)``, where given, is the command line that trains
+    that run again; it fills the command column of runs.csv, one row per run. Where runs
+    of a strategy vary one setting, the sensitivity section shows it; with
+    ``coverage_steps`` > 0 it adds the state coverage of the strategy alone at each value
+    (``coverage_steps`` steps on each of ``coverage_seeds`` seeds, ``workers`` processes
+    at once).
+
+    Raises ValueError when nothing is readable.
+    """
+    found, skipped = load_runs(paths)
+    distinct = distinct_runs(found)
+    runs = distinct.runs
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    doc = Document("polyrl report")
+    if opening is not None:
+        opening(doc, out)
+    by_task: dict[str, list[RunRecord]] = defaultdict(list)
+    for r in runs:
+        by_task[r.env].append(r)
+    dropped = (
+        f" ({len(distinct.duplicates)} copies of runs already counted were dropped)"
+        if distinct.duplicates
+        else ""
+    )
+    doc.paragraph(
+        f"{len(runs)} completed runs{dropped} on {len(by_task)} task(s), read from "
+        f"{', '.join(str(p) for p in paths)}. Returns are the mean return of the "
+        "deterministic policy over the evaluation episodes; env steps count every "
+        "environment step, PolyRL's exploration phases included."
+    )
+    if distinct.conflicts:
+        doc.paragraph(
+            "Warning: some runs share one config and seed but differ in results; both "
+            "are counted, see Conflicting runs below."
+        )
+    for task in sorted(by_task):
+        _task_section(doc, task, by_task[task], out)
+    coverage, units = (
+        strategy_coverage(by_task, coverage_steps, coverage_seeds, workers)
+        if coverage_steps > 0
+        else ({}, {})
+    )
+    sensitivity_section(
+        doc, by_task, out, coverage, units,
+        coverage_note=f"{coverage_steps} steps on each of {coverage_seeds} seeds",
+    )  # fmt: skip
+    against_best = suite_aggregate_section(doc, by_task, out)
+    _paper_section(doc, by_task, out)
+    _runs_table(doc, by_task, out, reproduce)
+    doc.heading("Skipped runs")
+    if skipped:
+        doc.bullets([f"{p}: {reason}" for p, reason in skipped])
+    else:
+        doc.paragraph("None: every run found was complete.")
+    doc.heading("Duplicate runs")
+    if distinct.duplicates:
+        doc.paragraph("Runs counted once (same config, seed and results, timing aside):")
+        doc.bullets([f"{copy}: duplicates {kept}, dropped" for copy, kept in distinct.duplicates])
+    else:
+        doc.paragraph("None: no run was found twice.")
+    doc.heading("Conflicting runs")
+    if distinct.conflicts:
+        doc.paragraph(
+            "Runs of one config and seed that differ in results; each is counted, since "
+            "neither can be preferred (a run that does not reproduce, or edited files):"
+        )
+        doc.bullets([conflict_message(group) for group in distinct.conflicts])
+    else:
+        doc.paragraph("None: no config and seed gave two different results.")
+    atomic.write_text(out / "report.md", doc.markdown(out))
+    atomic.write_text(out / "report.html", doc.html())
+    return BuiltReport(
+        html=out / "report.html",
+        markdown=out / "report.md",
+        skipped=skipped,
+        duplicates=distinct.duplicates,
+        conflicts=distinct.conflicts,
+        against_best_baseline=against_best,
+    )
+
+
+# --- one task ---------------------------------------------------------------------------------
+
+
+def _task_section(doc: Document, task: str, runs: list[RunRecord], out: Path) -> None:
+    slug = task.replace("/", "_")
+    doc.heading(task)
+    methods = group_by_method(runs)
+    seeds = {label: len(rs) for label, rs in sorted(methods.items())}
+    doc.paragraph("Seeds per method: " + ", ".join(f"{k}: {v}" for k, v in seeds.items()) + ".")
+
+    # Learning curves, on the evaluation steps every seed of a method has.
+    curves, rows = {}, []
+    for label, rs in sorted(methods.items()):
+        steps = sorted(set.intersection(*(set(r.eval_steps.tolist()) for r in rs)))
+        if not steps:
+            continue
+        matrix = np.array(
+            [
+                [dict(zip(r.eval_steps.tolist(), r.eval_returns, strict=True))[s] for s in steps]
+                for r in rs
+            ]
+        )
+        mean, low, high = mean_band(matrix)
+        curves[label] = (np.array(steps), mean, low, high, len(rs))
+        rows += [
+            [label, s, m, lo, hi, len(rs)]
+            for s, m, lo, hi in zip(steps, mean, low, high, strict=True)
+        ]
+    fig = figures.learning_curves(task, curves)
+    save(fig, out / f"{slug}_curves.png")
+    write_csv(
+        out / f"{slug}_curves.csv",
+        ["method", "env_step", "mean", "ci_low", "ci_high", "seeds"],
+        rows,
+    )
+    doc.figure(
+        out / f"{slug}_curves.png",
+        f"{task}: mean evaluation return with a 95% bootstrap confidence band.",
+    )
+
+    # Final returns: IQM with CI, median, mean.
+    aggs = {label: aggregate([r.final_return for r in rs]) for label, rs in methods.items()}
+    header = ["method", "seeds", "budget (env steps)", "IQM", "IQM 95% CI", "median", "mean"]
+    table = []
+    for label, a in sorted(aggs.items()):
+        budget = min(r.budget for r in methods[label])
+        table.append(
+            [
+                label,
+                str(a.n_runs),
+                str(budget),
+                f"{a.iqm:.1f}",
+                f"[{a.iqm_low:.1f}, {a.iqm_high:.1f}]",
+                f"{a.median:.1f}",
+                f"{a.mean:.1f}",
+            ]
+        )
+    write_csv(
+        out / f"{slug}_final_returns.csv",
+        ["method", "seeds", "budget", "iqm", "iqm_ci_low", "iqm_ci_high", "median", "mean"],
+        [
+            [
+                lbl,
+                a.n_runs,
+                min(r.budget for r in methods[lbl]),
+                a.iqm,
+                a.iqm_low,
+                a.iqm_high,
+                a.median,
+                a.mean,
+            ]
+            for lbl, a in sorted(aggs.items())
+        ],
+    )
+    doc.paragraph("Final evaluation return (the last evaluation of each run):")
+    doc.table(header, table, f"{slug}_final_returns.csv")
+    accounting_table(doc, slug, methods, out)
+    _interpretation(doc, aggs)
+
+    # Probability of improvement of each PolyRL variant over each baseline.
+    polyrl = sorted(lbl for lbl in methods if is_polyrl(methods[lbl][0]))
+    baselines = sorted(lbl for lbl in methods if lbl not in polyrl)
+    poi_rows = []
+    for p in polyrl:
+        for b in baselines:
+            est, lo, hi = probability_of_improvement(
+                [r.final_return for r in methods[p]], [r.final_return for r in methods[b]]
+            )
+            poi_rows.append([p, b, est, lo, hi])
+    if poi_rows:
+        write_csv(
+            out / f"{slug}_probability_of_improvement.csv",
+            ["polyrl_method", "baseline", "p", "ci_low", "ci_high"],
+            poi_rows,
+        )
+        doc.paragraph(
+            "Probability that a run of the PolyRL method ends above a run of the "
+            "baseline (0.5: no difference), with its 95% bootstrap CI:"
+        )
+        doc.table(
+            ["PolyRL method", "baseline", "P(PolyRL > baseline)", "95% CI"],
+            [[p, b, f"{e:.2f}", f"[{lo:.2f}, {hi:.2f}]"] for p, b, e, lo, hi in poi_rows],
+            f"{slug}_probability_of_improvement.csv",
+        )
+
+    exploration_figures(doc, task, slug, methods, out)
+
+
+def _interpretation(doc: Document, aggs: dict) -> None:
+    labels = sorted(aggs)
+    notes = []
+    n_min = min(a.n_runs for a in aggs.values())
+    if n_min < 5:
+        notes.append(
+            f"With as few as {n_min} seed(s) per method, the intervals are wide and "
+            "a ranking of the methods is not supported; treat the table as a "
+            "sanity check, not a comparison."
+        )
+    for a, b in ((x, y) for i, x in enumerate(labels) for y in labels[i + 1 :]):
+        A, B = aggs[a], aggs[b]
+        if A.iqm_low <= B.iqm_high and B.iqm_low <= A.iqm_high:
+            notes.append(
+                f"The IQM intervals of {a} and {b} overlap: the data do not separate them."
+            )
+        else:
+            hi, lo = (a, b) if A.iqm > B.iqm else (b, a)
+            notes.append(
+                f"The IQM interval of {hi} lies above that of {lo}: at this budget "
+                f"and on these seeds, {hi} ends higher."
+            )
+    notes.append(
+        "The runs say nothing about budgets beyond the one stated, nor about "
+        "other tasks or hyperparameters."
+    )
+    doc.paragraph("What the data can and cannot support:")
+    doc.bullets(notes)
+
+
+def _runs_table(
+    doc: Document,
+    by_task: dict[str, list[RunRecord]],
+    out: Path,
+    reproduce: Callable[[RunRecord], str] | None,
+) -> None:
+    rows = [
+        [task, label, r.seed, r.final_return, r.max_return, r.budget, r.path.name,
+         reproduce(r) if reproduce is not None else ""]
+        for task in sorted(by_task)
+        for label, rs in sorted(group_by_method(by_task[task]).items())
+        for r in sorted(rs, key=lambda r: r.seed)
+    ]  # fmt: skip
+    write_csv(
+        out / "runs.csv",
+        ["task", "method", "seed", "final_return", "max_return", "env_steps", "run", "command"],
+        rows,
+    )
+    where = " and the command that trains it again" if reproduce is not None else ""
+    doc.paragraph(f"Every run, its final and best evaluation return{where}: runs.csv.")
+
+
+def _paper_section(doc: Document, by_task: dict, out: Path) -> None:
+    rows = []
+    for task, runs in sorted(by_task.items()):
+        name = paper_task(task)
+        if name is None:
+            continue
+        dim, trpo, ddpg = PAPER_MAX_RETURNS[name]
+        for label, rs in sorted(group_by_method(runs).items()):
+            best = float(np.mean([r.max_return for r in rs]))
+            budget = min(r.budget for r in rs)
+            rows.append(
+                [
+                    task,
+                    str(dim),
+                    f"{trpo:g}",
+                    f"{ddpg:g}",
+                    label,
+                    f"{best:.1f}",
+                    str(budget),
+                    str(len(rs)),
+                ]
+            )
+    if not rows:
+        return
+    doc.heading("Beside the paper's benchmark table")
+    doc.paragraph(
+        "The paper's max returns (TRPO, DDPG; rllab, from Duan et al. 2016 and Gu "
+        "et al. 2016, at budgets of millions of steps) beside ours: the max over "
+        "evaluations of each run, averaged over seeds, at our budget."
+    )
+    header = [
+        "task",
+        "action dim",
+        "TRPO (paper)",
+        "DDPG (paper)",
+        "our method",
+        "our max return",
+        "our budget (env steps)",
+        "seeds",
+    ]
+    write_csv(out / "paper_table.csv", header, rows)
+    doc.table(header, rows, "paper_table.csv")
+
+
+# --- helpers ----------------------------------------------------------------------------------

@@ -1,0 +1,168 @@
+"""Reading finished runs back from their run directories, for reports.
+
+A report takes any mix of run directories and sweep directories (whose runs sit under
+``runs/``). Runs that failed, are still running, or lack their files are skipped, each
+with the reason, so a report never silently mixes unfinished runs into its statistics. A
+directory named more than once (``A A A/``) is read once; copies of one run in different
+directories are found by content (``polyrl.reporting.run_identity``).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from polyrl.reporting.run_identity import results_digest, run_id
+from polyrl.training.run_dir import ACCOUNTING_COLUMNS, RunDirectory
+
+
+@dataclass
+class RunRecord:
+    """One completed run: what it was and what it measured."""
+
+    path: Path
+    env: str
+    explorer: str
+    agent: str
+    seed: int
+    config: dict[str, Any]
+    eval_steps: np.ndarray  # (K,) env steps of the evaluations
+    eval_returns: np.ndarray  # (K,) mean evaluation return at each
+    results: str  # digest of metrics.csv without its timing columns (run_identity)
+    # Mean return of the training episodes over the whole run (nan if none ended): in a
+    # sparse task, how much reward exploration found.
+    training_return: float = math.nan
+    training_episodes: int = 0  # the training episodes that ended, over the whole run
+    # The last metrics row's accounting columns (polyrl.training.run_dir.ACCOUNTING_COLUMNS):
+    # None where a run's metrics.csv predates them or leaves one blank.
+    accounting: dict[str, float | None] = field(default_factory=dict)
+    _exploration: dict[str, np.ndarray] | None = field(default=None, repr=False)
+
+    @property
+    def label(self) -> str:
+        """The method: strategy and learner, e.g. ``polyrl + ddpg``."""
+        return f"{self.explorer} + {self.agent}"
+
+    @property
+    def run_id(self) -> str:
+        """What the run is: a hash of its resolved config, seed included."""
+        return run_id(self.config)
+
+    @property
+    def final_return(self) -> float:
+        return float(self.eval_returns[-1])
+
+    @property
+    def max_return(self) -> float:
+        return float(self.eval_returns.max())
+
+    @property
+    def budget(self) -> int:
+        return int(self.eval_steps[-1])
+
+    def exploration(self) -> dict[str, np.ndarray]:
+        """The run's exploration arrays (empty where the run recorded none)."""
+        if self._exploration is None:
+            self._exploration = RunDirectory(self.path).read_exploration()
+        return self._exploration
+
+
+def find_run_dirs(paths: list[Path]) -> list[Path]:
+    """Run directories named directly, or found under sweep directories' ``runs/``.
+
+    Each directory comes once, at its first mention, however often it is reached.
+    """
+    found: list[Path] = []
+    for p in paths:
+        p = Path(p)
+        if (p / "config.json").exists() or (p / "status.json").exists():
+            found.append(p)
+        elif (p / "runs").is_dir():
+            found.extend(sorted(d for d in (p / "runs").iterdir() if d.is_dir()))
+        elif p.is_dir():
+            found.extend(sorted(d for d in p.iterdir() if (d / "status.json").exists()))
+    first: dict[Path, Path] = {}
+    for d in found:
+        first.setdefault(d.resolve(), d)
+    return list(first.values())
+
+
+def load_runs(paths: list[Path]) -> tuple[list[RunRecord], list[tuple[Path, str]]]:
+    """Completed runs under ``paths``, and (path, reason) for each one skipped.
+
+    Raises:
+        ValueError: when no path exists, or nothing readable was found.
+    """
+    missing = [str(p) for p in paths if not Path(p).exists()]
+    if missing:
+        raise ValueError(f"no such run or sweep directory: {', '.join(missing)}")
+    runs, skipped = [], []
+    for d in find_run_dirs(paths):
+        record, reason = _read_run(d)
+        if record is None:
+            skipped.append((d, reason))
+        else:
+            runs.append(record)
+    if not runs:
+        detail = "; ".join(f"{p}: {r}" for p, r in skipped) or "no run directories found"
+        raise ValueError(f"nothing to report in {', '.join(map(str, paths))}: {detail}")
+    return runs, skipped
+
+
+def _read_run(d: Path) -> tuple[RunRecord | None, str]:
+    try:
+        status = json.loads((d / "status.json").read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return None, "no status.json"
+    except (OSError, ValueError) as err:
+        return None, f"unreadable status.json ({err})"
+    if status.get("state") != "completed":
+        return None, f"run {status.get('state', 'in an unknown state')}"
+    try:
+        config = json.loads((d / "config.json").read_text(encoding="utf-8"))["config"]
+        loop = config["loop"]
+        rows = list(csv.DictReader((d / "metrics.csv").read_text(encoding="utf-8").splitlines()))
+    except (OSError, ValueError, KeyError) as err:
+        return None, f"unreadable config.json or metrics.csv ({err})"
+    steps, returns = [], []
+    episodes, episode_return, previous = 0, 0.0, 0
+    for row in rows:
+        value = row.get("eval_return", "")
+        if value not in ("", "nan") and math.isfinite(float(value)):
+            steps.append(int(float(row["env_step"])))
+            returns.append(float(value))
+        # A row's train_return is the mean over the episodes ended in its interval.
+        count = int(float(row.get("episode") or previous))
+        ended, previous = count - previous, count
+        mean = row.get("train_return", "")
+        if ended > 0 and mean not in ("", "nan"):
+            episodes, episode_return = episodes + ended, episode_return + float(mean) * ended
+    if not steps:
+        return None, "no evaluation in metrics.csv"
+    return RunRecord(
+        path=d,
+        env=loop["env"],
+        explorer=loop["explorer"],
+        agent=loop["agent"],
+        seed=int(loop["seed"]),
+        config=config,
+        eval_steps=np.asarray(steps),
+        eval_returns=np.asarray(returns),
+        results=results_digest(rows),
+        training_return=episode_return / episodes if episodes else math.nan,
+        training_episodes=episodes,
+        accounting={c: _number(rows[-1].get(c)) for c in ACCOUNTING_COLUMNS},
+    ), ""
+
+
+def _number(cell: str | None) -> float | None:
+    try:
+        return float(cell) if cell not in (None, "") else None
+    except ValueError:
+        return None

@@ -1,0 +1,289 @@
+"""A report's sensitivity section: the final return of a strategy against the one setting
+its runs vary, and the value a tuning rule picks.
+
+Runs of one strategy and learner on one task whose configs differ in exactly one numeric
+setting (a sweep over a persistence length, a noise σ, ...) form a sensitivity curve. Each
+value gets its mean final return with a 95% bootstrap CI, the mean return of its training
+episodes, and, where the caller measured it, the state coverage of the strategy alone at
+that value. The value chosen is the one with the highest mean final return; a tie is
+broken by the higher mean training return (the reward found while exploring), and a tie
+on both by the strategy's default value, else the smallest value. The same rule and the
+same number of values for every strategy make an equal tuning budget.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+from collections import defaultdict
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+import matplotlib.ticker
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from polyrl.reporting.document import Document
+from polyrl.reporting.methods import setting_items
+from polyrl.reporting.outputs import save, write_csv
+from polyrl.reporting.run_records import RunRecord
+from polyrl.reporting.statistics import mean_band
+from polyrl.reporting.style import COLOURS
+
+
+@dataclass(frozen=True)
+class SensitivityPoint:
+    """One value of the varied setting: its runs' statistics."""
+
+    value: float
+    seeds: int
+    final_mean: float
+    final_low: float
+    final_high: float
+    training_return: float
+    coverage: float | None  # mean coverage of the strategy alone; None if not measured
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """One strategy's curve on one task, and the value the tuning rule chose."""
+
+    task: str
+    method: str  # strategy + learner (+ warm-up strategy)
+    setting: str  # section.key of the varied setting
+    default: float | None
+    points: list[SensitivityPoint]
+    chosen: float
+
+
+def sensitivities(
+    by_task: dict[str, list[RunRecord]],
+    coverage: dict[tuple[str, str, float], float] | None = None,
+) -> list[Sensitivity]:
+    """Every (task, method) whose runs vary in one numeric setting, in sorted order.
+
+    Args:
+        by_task: task -> its runs.
+        coverage: (task, method, value) -> mean coverage of the strategy alone, where
+            measured (``coverage_key`` names the setting of a run).
+    """
+    out = []
+    for task in sorted(by_task):
+        pairs: dict[str, list[RunRecord]] = defaultdict(list)
+        for r in by_task[task]:
+            pairs[_method(r)].append(r)
+        for method, runs in sorted(pairs.items()):
+            varied = varied_setting(runs)
+            if varied is None:
+                continue
+            by_value: dict[float, list[RunRecord]] = defaultdict(list)
+            for r in runs:
+                by_value[float(setting_items(r)[varied])].append(r)
+            if len(by_value) < 2:
+                continue
+            points = []
+            for value, rs in sorted(by_value.items()):
+                finals = np.array([[r.final_return for r in rs]]).T
+                mean, low, high = mean_band(finals)
+                points.append(
+                    SensitivityPoint(
+                        value=value,
+                        seeds=len(rs),
+                        final_mean=float(mean[0]),
+                        final_low=float(low[0]),
+                        final_high=float(high[0]),
+                        training_return=float(np.mean([r.training_return for r in rs])),
+                        coverage=(coverage or {}).get((task, method, value)),
+                    )
+                )
+            default = _default(runs[0], varied)
+            out.append(Sensitivity(task, method, varied, default, points, choose(points, default)))
+    return out
+
+
+def varied_setting(runs: list[RunRecord]) -> str | None:
+    """The one numeric setting (``section.key``) that differs between ``runs``, or None."""
+    items = [setting_items(r) for r in runs]
+    keys = set().union(*items)
+    varying = [k for k in sorted(keys) if len({repr(s.get(k)) for s in items}) > 1]
+    if len(varying) != 1:
+        return None
+    values = [s.get(varying[0]) for s in items]
+    numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
+    return varying[0] if numeric else None
+
+
+def choose(points: list[SensitivityPoint], default: float | None) -> float:
+    """The tuning rule (see the module docstring): the value it picks among ``points``."""
+
+    def rank(p: SensitivityPoint) -> tuple[float, float]:
+        found = p.training_return if math.isfinite(p.training_return) else -math.inf
+        return (p.final_mean, found)
+
+    best = max(rank(p) for p in points)
+    tied = [p.value for p in points if rank(p) == best]
+    if default is not None and any(math.isclose(v, default) for v in tied):
+        return default
+    return min(tied)
+
+
+def strategy_coverage(
+    by_task: dict[str, list[RunRecord]], steps: int, seeds: int, workers: int = 1
+) -> tuple[dict[tuple[str, str, float], float], dict[str, str]]:
+    """The state coverage of each sensitivity point's strategy alone (pure exploration,
+    ``steps`` steps on each of seeds 0 .. seeds-1, ``polyrl.experiments.coverage_study``),
+    mean over the seeds; a warm-up's points are not measured. ``workers`` processes walk
+    the traces at once (each trace is one core's work).
+
+    Returns:
+        (task, method, value) -> mean coverage, and task -> the coverage's unit.
+    """
+    keys: list[tuple[str, str, float]] = []  # the point of each job
+    jobs: list[tuple[str, str, dict, int, int]] = []
+    for c in sensitivities(by_task):
+        for p in c.points:
+            run = next(
+                r for r in by_task[c.task]
+                if _method(r) == c.method and float(setting_items(r)[c.setting]) == p.value
+            )  # fmt: skip
+            if run.explorer == "warmup":
+                continue
+            params = {k: v for k, v in run.config.get("explorer", {}).items() if k != "name"}
+            for seed in range(seeds):
+                keys.append((c.task, c.method, p.value))
+                jobs.append((c.task, run.explorer, params, steps, seed))
+    if workers > 1 and len(jobs) > 1:
+        # spawn, not fork: the report's process may hold threads (JAX, plotting).
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=context) as pool:
+            results = list(pool.map(_trace_coverage, jobs))
+    else:
+        results = [_trace_coverage(job) for job in jobs]
+    values: dict[tuple[str, str, float], list[float]] = defaultdict(list)
+    units = {}
+    for key, (value, unit) in zip(keys, results, strict=True):
+        values[key].append(value)
+        units[key[0]] = unit
+    measured = {key: float(np.mean(v)) for key, v in values.items()}
+    return measured, units
+
+
+def _trace_coverage(job: tuple[str, str, dict, int, int]) -> tuple[float, str]:
+    """(coverage, its unit) of one trace of a strategy alone: (task, strategy, its
+    parameters, steps, seed)."""
+    from polyrl.experiments.coverage_study import exploration_trace
+    from polyrl.reporting.coverage_section import coverage_measure
+
+    task, explorer, params, steps, seed = job
+    return coverage_measure(task, exploration_trace(task, explorer, params, steps, seed).positions)
+
+
+def sensitivity_section(
+    doc: Document,
+    by_task: dict[str, list[RunRecord]],
+    out: Path,
+    coverage: dict[tuple[str, str, float], float] | None = None,
+    coverage_unit: dict[str, str] | None = None,
+    coverage_note: str = "",
+) -> list[Sensitivity]:
+    """The sensitivity heading, figure, table and sensitivity.csv, where any run set varies
+    one setting; nothing when none does. Returns the curves."""
+    curves = sensitivities(by_task, coverage)
+    if not curves:
+        return curves
+    doc.heading("Sensitivity to each strategy's setting")
+    doc.paragraph(
+        "Each strategy's runs differ in one setting. For each value: the mean final "
+        "evaluation return over its seeds with a 95% bootstrap CI, the mean return of its "
+        "training episodes, and (where measured) the state coverage of the strategy alone "
+        f"at that value{f' ({coverage_note})' if coverage and coverage_note else ''}. "
+        "The tuning rule picks the value with the highest mean final "
+        "return, then the highest mean training return, then the strategy's default, "
+        "then the smallest value; every strategy tried the same number of values on the "
+        "same seeds."
+    )
+    rows = []
+    for c in curves:
+        for p in c.points:
+            rows.append(
+                [c.task, c.method, c.setting, p.value, p.seeds, p.final_mean, p.final_low,
+                 p.final_high, p.training_return, p.coverage, p.value == c.chosen]
+            )  # fmt: skip
+    write_csv(
+        out / "sensitivity.csv",
+        ["task", "method", "setting", "value", "seeds", "final_return_mean", "ci_low",
+         "ci_high", "training_return_mean", "coverage_mean", "chosen"],
+        rows,
+    )  # fmt: skip
+    for task in sorted({c.task for c in curves}):
+        mine = [c for c in curves if c.task == task]
+        slug = task.replace("/", "_")
+        unit = (coverage_unit or {}).get(task)
+        fig = _figure(task, mine, unit)
+        save(fig, out / f"{slug}_sensitivity.png")
+        doc.figure(
+            out / f"{slug}_sensitivity.png",
+            f"{task}: final return (mean, 95% CI) against each strategy's setting"
+            + (f"; dashed, right axis: {unit} of the strategy alone" if unit else "")
+            + "; the star marks the value the tuning rule chose.",
+        )
+    summary = [
+        [c.task, c.method, c.setting.rpartition(".")[2],
+         ", ".join(f"{p.value:g}" for p in c.points), str(c.points[0].seeds),
+         f"{c.chosen:g}", "" if c.default is None else f"{c.default:g}"]
+        for c in curves
+    ]  # fmt: skip
+    doc.table(
+        ["task", "method", "setting", "values tried", "seeds per value", "chosen", "default"],
+        summary,
+        "sensitivity.csv",
+    )
+    return curves
+
+
+def _figure(task: str, curves: list[Sensitivity], coverage_unit: str | None):
+    fig, axes = plt.subplots(
+        1, len(curves), figsize=(3.2 * len(curves), 3.3), dpi=100, squeeze=False
+    )
+    for ax, c, colour in zip(axes[0], curves, COLOURS, strict=False):
+        x = np.array([p.value for p in c.points])
+        mean = np.array([p.final_mean for p in c.points])
+        err = np.array([[p.final_mean - p.final_low, p.final_high - p.final_mean]
+                        for p in c.points])  # fmt: skip
+        ax.errorbar(x, mean, yerr=err.T, color=colour, marker="o", capsize=3)
+        chosen = next(p for p in c.points if p.value == c.chosen)
+        ax.plot([chosen.value], [chosen.final_mean], marker="*", markersize=14, color="black")
+        ax.set_xscale("log")
+        # Log axes label their minor ticks too, which overlap over one decade.
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.set(xlabel=c.setting.rpartition(".")[2], title=c.method)
+        if ax is axes[0][0]:
+            ax.set_ylabel("final return")
+        cov = [p.coverage for p in c.points]
+        if coverage_unit and all(v is not None for v in cov):
+            twin = ax.twinx()
+            twin.plot(x, cov, color="grey", linestyle="--", marker="s", markersize=3)
+            twin.set_ylabel(coverage_unit, fontsize=8)
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"{task}: sensitivity", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def _method(run: RunRecord) -> str:
+    inner = run.config.get("explorer", {}).get("strategy")
+    return run.label + (f" ({inner})" if run.explorer == "warmup" and inner else "")
+
+
+def _default(run: RunRecord, setting: str) -> float | None:
+    section, _, key = setting.partition(".")
+    if section != "explorer":
+        return None
+    from polyrl.training.config import explorer_params
+
+    value = explorer_params(run.explorer).get(key)
+    return float(value) if isinstance(value, int | float) else None

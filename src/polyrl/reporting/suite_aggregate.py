@@ -1,0 +1,239 @@
+"""Across the tasks of a suite: normalized scores, their aggregates and performance profiles.
+
+Returns of different tasks are on different scales, so each task's final returns are
+min-max normalized over every run of every method on that task: 0 is the worst run's final
+return, 1 the best one's. A task where every run ended at the same return (a sparse task
+no method solved) normalizes to 0 for all and separates nothing. The aggregates are
+rliable's: IQM, median, mean and optimality gap with 95% stratified bootstrap CIs (runs
+resampled within each task), the performance profile (the fraction of runs above each
+normalized score), and the probability of improvement averaged over tasks. Every method
+needs the same number of runs on every task for the stratified bootstrap; a method that
+lacks a task, or has fewer runs, is left out, and the report says which.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from polyrl.reporting.document import Document
+from polyrl.reporting.methods import group_by_method, is_polyrl
+from polyrl.reporting.outputs import save, write_csv
+from polyrl.reporting.run_records import RunRecord
+from polyrl.reporting.statistics import (
+    BOOTSTRAP_REPS,
+    interval_estimates,
+    probability_of_improvement,
+)
+from polyrl.reporting.style import method_styles
+
+THRESHOLDS = np.linspace(0.0, 1.0, 101)  # normalized scores of the performance profile
+METRICS = ("IQM", "median", "mean", "optimality gap")
+
+
+def normalized_scores(
+    by_task: dict[str, list[RunRecord]],
+) -> tuple[dict[str, np.ndarray], dict[str, tuple[float, float]], list[str], list[str]]:
+    """Each method's min-max normalized final returns, shape (runs, tasks).
+
+    Returns:
+        scores: method -> (n_runs, n_tasks) array, tasks in sorted order, each column
+            sorted by seed;
+        ranges: task -> (lowest, highest) final return over every run on it;
+        tasks: the task order of the columns;
+        left_out: "method: why" for each method without the same runs on every task.
+    """
+    tasks = sorted(by_task)
+    ranges, per_method = {}, {}
+    for task in tasks:
+        finals = [r.final_return for r in by_task[task]]
+        ranges[task] = (min(finals), max(finals))
+        for label, runs in group_by_method(by_task[task]).items():
+            per_method.setdefault(label, {})[task] = sorted(runs, key=lambda r: r.seed)
+    counts = {
+        label: {t: len(rs) for t, rs in per_task.items()} for label, per_task in per_method.items()
+    }
+    n_runs = min(min(c.values()) for c in counts.values())
+    scores, left_out = {}, []
+    for label, per_task in sorted(per_method.items()):
+        if set(per_task) != set(tasks):
+            missing = ", ".join(t for t in tasks if t not in per_task)
+            left_out.append(f"{label}: no runs on {missing}")
+            continue
+        if len(set(counts[label].values())) > 1 or counts[label][tasks[0]] != n_runs:
+            left_out.append(f"{label}: runs per task {counts[label]}, not {n_runs} on each")
+            continue
+        columns = []
+        for task in tasks:
+            low, high = ranges[task]
+            finals = np.array([r.final_return for r in per_task[task]])
+            columns.append((finals - low) / (high - low) if high > low else np.zeros_like(finals))
+        scores[label] = np.stack(columns, axis=1)
+    return scores, ranges, tasks, left_out
+
+
+def suite_aggregate_section(
+    doc: Document, by_task: dict[str, list[RunRecord]], out: Path, seed: int = 0
+) -> dict[str, tuple[float, float, float]]:
+    """The across-tasks section of a report of several tasks: the normalized-score table,
+    the interval-estimate and performance-profile figures, and each PolyRL method's
+    probability of improvement over the best baseline; their CSVs into ``out``.
+
+    Returns:
+        PolyRL method -> (P(method > best baseline), CI low, CI high); empty when there is
+        no PolyRL method or no baseline.
+    """
+    from rliable import metrics, plot_utils
+
+    scores, ranges, tasks, left_out = normalized_scores(by_task)
+    if len(tasks) < 2 or not scores:
+        return {}
+    doc.heading("Across the tasks")
+    doc.paragraph(
+        f"Final returns of the {len(tasks)} tasks, each min-max normalized over every run "
+        "on it (0: the lowest final return of any run, 1: the highest), then aggregated over "
+        "runs and tasks with rliable: 95% stratified bootstrap CIs "
+        f"({BOOTSTRAP_REPS} resamples, runs resampled within each task)."
+    )
+    write_csv(
+        out / "normalization.csv",
+        ["task", "lowest_final_return", "highest_final_return"],
+        [[t, lo, hi] for t, (lo, hi) in ranges.items()],
+    )
+    flat = [t for t, (lo, hi) in ranges.items() if hi <= lo]
+    if flat:
+        doc.paragraph(
+            "Every run ended at the same return on " + ", ".join(flat) + ": those tasks "
+            "normalize to 0 for every method and separate nothing."
+        )
+    if left_out:
+        doc.paragraph("Left out of the aggregates (unequal runs): " + "; ".join(left_out) + ".")
+
+    def summary(s: np.ndarray) -> np.ndarray:
+        return np.array(
+            [
+                metrics.aggregate_iqm(s),
+                metrics.aggregate_median(s),
+                metrics.aggregate_mean(s),
+                metrics.aggregate_optimality_gap(s),
+            ]
+        )
+
+    point, ci = interval_estimates(scores, summary, seed)
+    # rliable's create_performance_profile draws from numpy's global random state unseeded;
+    # the same profile through interval_estimates takes this report's seed.
+    profiles, profile_cis = interval_estimates(scores, _profile, seed)
+    methods = sorted(scores, key=lambda m: -point[m][0])
+    rows = [
+        [m, scores[m].shape[0], *(v for k in range(4) for v in (point[m][k], *ci[m][:, k]))]
+        for m in methods
+    ]
+    write_csv(
+        out / "aggregate_normalized_scores.csv",
+        ["method", "runs_per_task"]
+        + [f"{name}{part}" for name in ("iqm", "median", "mean", "optimality_gap")
+           for part in ("", "_ci_low", "_ci_high")],
+        rows,
+    )  # fmt: skip
+    doc.table(
+        ["method", "runs per task", *METRICS],
+        [
+            [m, str(scores[m].shape[0])]
+            + [f"{point[m][k]:.2f} [{ci[m][0, k]:.2f}, {ci[m][1, k]:.2f}]" for k in range(4)]
+            for m in methods
+        ],
+        "aggregate_normalized_scores.csv",
+    )
+    colours = {m: s["color"] for m, s in method_styles(list(scores)).items()}
+    fig, _ = plot_utils.plot_interval_estimates(
+        point, ci, list(METRICS), algorithms=methods, colors=colours, xlabel="normalized score",
+        subfigure_width=4.5, max_ticks=3,
+    )  # fmt: skip
+    # rliable sizes the figure for short names; make room for the method labels.
+    fig.tight_layout()
+    save(fig, out / "aggregate_normalized_scores.png")
+    doc.figure(
+        out / "aggregate_normalized_scores.png",
+        "Normalized final score across the tasks: point estimates and 95% stratified "
+        "bootstrap CIs (optimality gap: lower is better).",
+    )
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=110)
+    plot_utils.plot_performance_profiles(
+        profiles, THRESHOLDS, performance_profile_cis=profile_cis, colors=colours, ax=ax,
+        xlabel=r"normalized score $\tau$", ylabel=r"fraction of runs with score $> \tau$",
+    )  # fmt: skip
+    ax.legend([plt.Line2D([0], [0], color=colours[m]) for m in methods], methods, fontsize=7)
+    fig.tight_layout()
+    save(fig, out / "performance_profiles.png")
+    write_csv(
+        out / "performance_profiles.csv",
+        ["method", "tau", "fraction_above", "ci_low", "ci_high"],
+        [
+            [m, float(t), float(profiles[m][i]), *map(float, profile_cis[m][:, i])]
+            for m in methods
+            for i, t in enumerate(THRESHOLDS)
+        ],
+    )
+    doc.figure(
+        out / "performance_profiles.png",
+        "Performance profiles: the fraction of runs whose normalized final score is above "
+        "each threshold, with 95% bootstrap bands.",
+    )
+    return _against_best_baseline(doc, by_task, scores, point, out, seed)
+
+
+def _profile(s: np.ndarray) -> np.ndarray:
+    """The fraction of the (runs, tasks) scores above each threshold, (len(THRESHOLDS),)."""
+    return np.array([np.mean(s > t) for t in THRESHOLDS])
+
+
+def _against_best_baseline(doc, by_task, scores, point, out, seed):
+    first = {
+        label: runs[0]
+        for task_runs in by_task.values()
+        for label, runs in group_by_method(task_runs).items()
+    }
+    polyrl = [m for m in scores if is_polyrl(first[m])]
+    baselines = [m for m in scores if m not in polyrl]
+    if not polyrl or not baselines:
+        return {}
+    best = max(baselines, key=lambda m: point[m][0])
+    # A PolyRL form on DDPG against a SAC baseline compares learners as much as
+    # exploration, so each form also meets the best baseline on its own learner.
+    pairs = []
+    for m in sorted(polyrl):
+        pairs.append((m, best, "best"))
+        same = [b for b in baselines if first[b].agent == first[m].agent]
+        own = max(same, key=lambda b: point[b][0]) if same else None
+        if own is not None and own != best:
+            pairs.append((m, own, "best with the same learner"))
+    estimates = {
+        (m, baseline): probability_of_improvement(scores[m], scores[baseline], seed)
+        for m, baseline, _ in pairs
+    }
+    write_csv(
+        out / "probability_of_improvement_over_best_baseline.csv",
+        ["polyrl_method", "baseline", "which", "p", "ci_low", "ci_high"],
+        [[m, b, which, *estimates[(m, b)]] for m, b, which in pairs],
+    )
+    doc.paragraph(
+        f"The best baseline by normalized IQM is {best}; where a PolyRL method's learner "
+        "differs, the best baseline on its own learner is given too. The probability that "
+        "a run of each PolyRL method ends above a run of the baseline on the same task, "
+        "averaged over the tasks (0.5: no difference), with its 95% stratified bootstrap CI:"
+    )
+    rows = []
+    for m, b, which in pairs:
+        p, lo, hi = estimates[(m, b)]
+        rows.append([m, b, which, f"{p:.2f}", f"[{lo:.2f}, {hi:.2f}]"])
+    doc.table(
+        ["PolyRL method", "baseline", "which", "P(PolyRL > baseline)", "95% CI"],
+        rows,
+        "probability_of_improvement_over_best_baseline.csv",
+    )
+    return {m: estimates[(m, best)] for m in sorted(polyrl)}

@@ -1,0 +1,40 @@
+"""What a run spent its env steps on and how often it trained: the accounting columns of
+metrics.csv and status.json (``polyrl.training.run_dir.ACCOUNTING_COLUMNS``).
+
+Two methods of one budget can train very differently (Algorithm 1's actor trains only in
+its policy phases, and only once B^d is full enough), so every run counts its updates,
+the env step of its first actor update and its env steps per phase.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from polyrl.training.run_dir import PHASES
+from polyrl.training.run_state import RunState
+
+
+def count_updates(run: RunState, updates: int, *, actor: bool, every: int, steps: int) -> None:
+    """Add ``updates`` critic steps to ``run``'s counts, and the actor steps among them
+    where ``actor`` (TD3's actor steps on every ``every``-th critic step, counted since
+    the run began, as its learner counts them); ``steps`` is the env steps taken, whose
+    transitions the updates drew from."""
+    before = run.critic_updates
+    run.critic_updates += updates
+    if actor:
+        new = run.critic_updates // every - before // every
+        run.actor_updates += new
+        if new and run.first_actor_update is None:
+            run.first_actor_update = steps
+
+
+def accounting(run: RunState, invalid_actions: int) -> dict[str, Any]:
+    """The accounting columns' values so far; ``invalid_actions`` is the env runner's
+    count of episodes ended at an invalid action."""
+    return {
+        "actor_updates": run.actor_updates,
+        "critic_updates": run.critic_updates,
+        "first_actor_update": run.first_actor_update,
+        **{f"steps_{p}": run.phase_steps.get(p, 0) for p in PHASES},
+        "invalid_actions": invalid_actions,
+    }

@@ -1,0 +1,279 @@
+"""The run directory: the unit of results, every file in it written atomically.
+
+    config.json       the resolved configuration and the versions of the software
+    metrics.csv       one row per logging interval (``METRICS_COLUMNS``)
+    exploration.npz   actions and observations of exploration phases, for plots
+    checkpoint.npz    what resuming needs (``polyrl.training.checkpoint``), without pickle
+    status.json       running, completed, interrupted (by SIGINT or SIGTERM) or failed
+                      (with the error and traceback)
+    .lock             held by the process training the run (``polyrl.training.run_lock``)
+    policy-final.*    the trained actor alone, .json + .msgpack (``polyrl.agents.policy_file``)
+    policy-best.*     the same, at the best evaluation
+    model.zip         an SB3 run's trained model
+    evaluation.json   the last ``polyrl evaluate`` of the run
+    tensorboard/      TensorBoard events (``polyrl.training.tensorboard_events``)
+
+Anything that trains, here or in a grid of runs, writes this format through
+``RunDirectory``; reports read it back the same way.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import platform
+import shutil
+import traceback
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from polyrl import atomic
+from polyrl.version import __version__
+from polyrl.training.tensorboard_events import TensorBoardEvents
+
+CONFIG, METRICS, EXPLORATION, CHECKPOINT, STATUS = (
+    "config.json",
+    "metrics.csv",
+    "exploration.npz",
+    "checkpoint.npz",
+    "status.json",
+)
+# The pickled checkpoint of polyrl before checkpoint format 2: never read (resuming a run
+# that has one is refused), but removed with the other run files.
+LEGACY_CHECKPOINT = "checkpoint.pkl"
+RUN_FILES = (
+    CONFIG,
+    METRICS,
+    EXPLORATION,
+    CHECKPOINT,
+    LEGACY_CHECKPOINT,
+    STATUS,
+    # Written by other layers (polyrl.agents.policy_file.RUN_POLICIES,
+    # polyrl.integrations.SB3_MODEL and EVALUATION_FILE); named here so that clear()
+    # removes them too. tests/test_policy_file.py checks the names agree.
+    "policy-final.json",
+    "policy-final.msgpack",
+    "policy-best.json",
+    "policy-best.msgpack",
+    "model.zip",
+    "evaluation.json",
+)
+TENSORBOARD = "tensorboard"
+EXPLORATION_PARTS = "exploration"  # a training run's exploration, in parts
+
+METRICS_COLUMNS = (
+    "env_step",  # env steps so far, every phase included
+    "phase",  # explore, policy (Algorithm 1's phases), random or train (the plain loop's)
+    "cycle",  # Algorithm 1's episodes (exploration + DDPG phase) completed; 0 otherwise
+    "episode",  # training env episodes ended (terminated or truncated)
+    "eval_return",  # mean return of the evaluation episodes at this step, if one ran
+    "train_return",  # mean return of the training episodes ended in this interval
+    "critic_loss",  # mean over the last block's updates
+    "actor_loss",  # nan where only the critic was trained
+    "sps",  # env steps per second over the interval, jit compilation and evaluation excluded
+    "wall_time",  # seconds since the run first started, across resumes
+    # The accounting (``ACCOUNTING_COLUMNS``), cumulative since the run started:
+    "actor_updates",  # actor gradient steps
+    "critic_updates",  # critic gradient steps (Algorithm 1's exploration phase included)
+    "first_actor_update",  # env steps taken when the first actor update ran; blank before
+    "steps_explore",  # env steps in Algorithm 1's exploration phases
+    "steps_policy",  # env steps in Algorithm 1's policy phases
+    "steps_random",  # env steps of uniform random actions (the plain loop's random_steps)
+    "steps_train",  # env steps of the plain loop's strategy
+    "invalid_actions",  # episodes ended at an invalid action (a chain out of the box)
+)
+ACCOUNTING_COLUMNS = METRICS_COLUMNS[METRICS_COLUMNS.index("actor_updates") :]
+# The env-step phases, as the ``phase`` column and the steps_* columns name them.
+PHASES = ("explore", "policy", "random", "train")
+# Columns that measure the machine rather than the run: they differ between two runs of
+# the same seed, everything else matches exactly.
+TIMING_COLUMNS = ("sps", "wall_time")
+
+STATES = ("running", "completed", "interrupted", "failed")
+
+
+def software_versions() -> dict[str, str]:
+    """Versions of polyrl and what its results depend on."""
+    versions = {"polyrl": __version__, "python": platform.python_version()}
+    for package in ("jax", "jaxlib", "flax", "optax", "mujoco", "gymnasium", "numpy"):
+        try:
+            versions[package] = metadata.version(package)
+        except metadata.PackageNotFoundError:
+            versions[package] = "not installed"
+    return versions
+
+
+def format_value(value: Any) -> str:
+    """A metrics cell: full precision for floats, empty for a missing value."""
+    if value is None:
+        return ""
+    if isinstance(value, float | np.floating):
+        return "nan" if math.isnan(value) else repr(float(value))
+    return str(value)
+
+
+class RunDirectory:
+    """Reads and writes the files of one run directory at ``path``."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.rows: list[dict[str, str]] = []
+        self._events: TensorBoardEvents | None = None  # opened with the first event
+        self._purge_step: int | None = None  # set on resume (keep_metrics)
+
+    @property
+    def tensorboard(self) -> TensorBoardEvents:
+        """The run's TensorBoard events, opened when first used."""
+        if self._events is None:
+            self._events = TensorBoardEvents(self.path / TENSORBOARD, self._purge_step)
+            self._purge_step = None  # purged once, by the first writer after a resume
+        return self._events
+
+    def flush(self) -> None:
+        """Push buffered TensorBoard events to disk (the other files are always on disk)."""
+        if self._events is not None:
+            self._events.flush()
+
+    def close(self) -> None:
+        if self._events is not None:
+            self._events.close()
+            self._events = None
+
+    def file(self, name: str) -> Path:
+        return self.path / name
+
+    # --- status ---------------------------------------------------------------------------
+
+    def status(self) -> dict[str, Any] | None:
+        """The contents of status.json, or None where there is none."""
+        try:
+            return json.loads(self.file(STATUS).read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            return None
+        except (OSError, ValueError) as err:
+            raise ValueError(f"{self.file(STATUS)} cannot be read: {err}") from None
+
+    def write_status(self, state: str, **details: Any) -> None:
+        """``state`` is one of ``STATES``; ``details`` such as env_step, error."""
+        if state not in STATES:
+            raise ValueError(f"status must be one of {', '.join(STATES)}, got {state!r}")
+        atomic.write_json(self.file(STATUS), {"state": state, **details})
+
+    def write_failure(self, err: BaseException, **details: Any) -> None:
+        """Status ``failed``, with ``err`` as one line and its full traceback."""
+        self.write_status(
+            "failed",
+            **details,
+            error=f"{type(err).__name__}: {err}",
+            traceback="".join(traceback.format_exception(err)),
+        )
+
+    def holds_run_files(self) -> bool:
+        folders = (TENSORBOARD, EXPLORATION_PARTS)
+        return any(self.file(name).exists() for name in (*RUN_FILES, *folders))
+
+    def clear(self) -> None:
+        """Remove this directory's run files (and only those)."""
+        for name in RUN_FILES:
+            self.file(name).unlink(missing_ok=True)
+        shutil.rmtree(self.file(TENSORBOARD), ignore_errors=True)
+        shutil.rmtree(self.file(EXPLORATION_PARTS), ignore_errors=True)
+
+    # --- config ---------------------------------------------------------------------------
+
+    def write_config(self, config: dict[str, Any]) -> None:
+        atomic.write_json(self.file(CONFIG), {"config": config, "versions": software_versions()})
+
+    def read_config(self) -> dict[str, Any]:
+        """The resolved config a run was started with."""
+        try:
+            data = json.loads(self.file(CONFIG).read_text(encoding="utf-8"))
+            return data["config"]
+        except FileNotFoundError:
+            raise ValueError(f"{self.path} is not a run directory: it has no {CONFIG}") from None
+        except (OSError, ValueError, KeyError, TypeError) as err:
+            raise ValueError(f"{self.file(CONFIG)} is corrupt: {err}") from None
+
+    # --- metrics --------------------------------------------------------------------------
+
+    def append_metrics(self, row: dict[str, Any]) -> None:
+        """Add one row (keys from ``METRICS_COLUMNS``) and rewrite metrics.csv atomically."""
+        self.rows.append({c: format_value(row.get(c)) for c in METRICS_COLUMNS})
+        self._write_metrics()
+        self.tensorboard.write(self.rows[-1])
+
+    def _write_metrics(self) -> None:
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=METRICS_COLUMNS, lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(self.rows)
+        atomic.write_text(self.file(METRICS), buf.getvalue())
+
+    def read_metrics(self) -> list[dict[str, str]]:
+        """The rows of metrics.csv as strings (an empty list where there is none)."""
+        try:
+            text = self.file(METRICS).read_text(encoding="utf-8")
+        except FileNotFoundError:
+            return []
+        return list(csv.DictReader(io.StringIO(text)))
+
+    def keep_metrics(self, n_rows: int) -> None:
+        """Resume: keep the first ``n_rows`` rows (those a checkpoint accounts for)."""
+        rows = self.read_metrics()
+        if len(rows) < n_rows:
+            raise ValueError(
+                f"{self.file(METRICS)} has {len(rows)} rows but the checkpoint expects "
+                f"at least {n_rows}: the run directory does not match its checkpoint"
+            )
+        # Rows past the checkpoint (a killed run's, or a cut-off last line) are dropped; a
+        # damaged row the checkpoint accounts for cannot be written again, so it is refused.
+        for i, row in enumerate(rows[:n_rows]):
+            if None in row or None in row.values() or not row["env_step"].isdigit():
+                raise ValueError(
+                    f"{self.file(METRICS)} is damaged at row {i + 1}, one of the {n_rows} "
+                    f"its checkpoint accounts for; restore it from a copy, or delete "
+                    f"{self.file(CHECKPOINT)} and resume to restart the run from the beginning"
+                )
+        self.rows = [{c: row.get(c, "") for c in METRICS_COLUMNS} for row in rows[:n_rows]]
+        if n_rows:
+            self._write_metrics()
+        else:
+            self.file(METRICS).unlink(missing_ok=True)
+        # Events the killed process wrote after the kept rows are hidden from TensorBoard.
+        self._purge_step = int(self.rows[-1]["env_step"]) + 1 if self.rows else 0
+
+    # --- exploration data -----------------------------------------------------------------
+
+    def write_exploration(self, **arrays: np.ndarray) -> None:
+        """exploration.npz, all at once (``polyrl explore``)."""
+        atomic.save_npz(self.file(EXPLORATION), **arrays)
+
+    def append_exploration(self, part: int, **arrays: np.ndarray) -> None:
+        """Exploration recorded since the last part, as part ``part`` of exploration/: a
+        training run writes only what is new at each checkpoint, never the whole record."""
+        atomic.save_npz(self.file(EXPLORATION_PARTS) / f"part-{part:05d}.npz", **arrays)
+
+    def keep_exploration(self, parts: int) -> None:
+        """Resume: keep the first ``parts`` parts (those a checkpoint accounts for)."""
+        for path in self._exploration_parts()[parts:]:
+            path.unlink()
+
+    def read_exploration(self) -> dict[str, np.ndarray]:
+        """The run's exploration arrays: exploration.npz, or the parts joined in order
+        (empty where the run recorded none)."""
+        paths = [self.file(EXPLORATION)] if self.file(EXPLORATION).exists() else []
+        chunks = []
+        for path in paths or self._exploration_parts():
+            with np.load(path, allow_pickle=False) as data:
+                chunks.append({k: data[k] for k in data.files})
+        if not chunks:
+            return {}
+        return {k: np.concatenate([c[k] for c in chunks]) for k in chunks[0]}
+
+    def _exploration_parts(self) -> list[Path]:
+        return sorted(self.file(EXPLORATION_PARTS).glob("part-*.npz"))
