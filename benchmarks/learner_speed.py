@@ -7,7 +7,7 @@
         [--out results.csv]
 
 Each case is one learner at one batch size, trained by each library through its own
-training loop: polyrl's ``polyrl.training.start_run`` (the plain off-policy loop of ``polyrl
+training loop: polyrl's ``polyrl.launch.start_run`` (the plain off-policy loop of ``polyrl
 train``), SB3's and SBX's ``learn``. The settings are identical across the three libraries
 and printed first: Hopper-v5, the case's networks (actor and critic MLPs), one Adam
 learning rate for every optimiser, tau, gamma 0.99, the batch size, a buffer of 10^6,
@@ -78,9 +78,10 @@ from _peers import LIBRARIES, LIBRARY_LABELS, PACKAGES
 from polyrl import agents, atomic, replay
 from polyrl.agents.base import AgentSpec, Batch
 from polyrl.checks import unknown_name_message
-from polyrl.training import RunDirectory, start_run
+from polyrl.launch import start_run
+from polyrl.training import RunDirectory
 from polyrl.training.compile_clock import compile_seconds
-from polyrl.training.config import build_config
+from polyrl.settings.train_config import build_config
 from polyrl.training.evaluation import Evaluator
 
 
@@ -141,7 +142,7 @@ def agent_settings(case: Case, shared: Shared) -> dict:
 
 
 def polyrl_steps_per_second(case: Case, shared: Shared, steps: int) -> float:
-    """Env steps per second of polyrl's own training loop (``polyrl.training.start_run``) over
+    """Env steps per second of polyrl's own training loop (``polyrl.launch.start_run``) over
     the ``steps`` steps after learning starts, from the run's metrics.csv (compilation and
     the one evaluation at the end left out)."""
     total = shared.learning_starts + steps

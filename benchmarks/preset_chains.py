@@ -16,7 +16,7 @@ import numpy as np
 
 from polyrl.chain import PersistentChain
 from polyrl.diagnostics import persistence_length
-from polyrl.training import get_preset
+from polyrl.settings import get_preset
 
 STEPS, SEEDS, DIM = 20_000, 10, 3
 

@@ -6,7 +6,7 @@ polyrl's ``polyrl sweep`` against SB3 and SBX processes side by side.
         [--libraries polyrl sb3 sbx]
 
 The grid is explorers x seeds (4 runs by default), every run ``--steps`` env steps of the
-``fast`` preset (``polyrl.training.presets.FAST``). polyrl runs it as one ``polyrl sweep``
+``fast`` preset (``polyrl.settings.presets.FAST``). polyrl runs it as one ``polyrl sweep``
 on the local backend with ``--workers`` runs at a time and ``--threads 1``. SB3 and SBX
 run the same grid as one process per run, ``--workers`` at a time, each started by this
 script (``_baseline_run.py``, which imports neither polyrl nor, for SB3, JAX) with the
@@ -52,8 +52,7 @@ from _machine import describe
 from _peers import LIBRARIES, LIBRARY_LABELS, PACKAGES
 from polyrl.checks import unknown_name_message
 from polyrl.experiments.backends import worker_environment
-from polyrl.training.config import TrainConfig, resolve_config
-from polyrl.training.presets import get_preset
+from polyrl.settings import TrainConfig, get_preset, resolve_config
 
 AGENTS = ("ddpg", "td3")  # one Adam rate per network, as SB3 and SBX have
 EXPLORERS = ("gaussian", "ou", "none")  # those with an SB3 action noise

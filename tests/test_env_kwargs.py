@@ -19,7 +19,7 @@ from polyrl.cli.main import main
 from polyrl.envs.kwargs import parse_env_kwarg
 from polyrl.experiments.grid import expand
 from polyrl.experiments.sweep_file import load_sweep
-from polyrl.training import TrainConfig, get_preset, load_toml, resolve_config
+from polyrl.settings import TrainConfig, get_preset, load_toml, resolve_config
 
 PROBE_MODULE = "polyrl_test_probe_env"
 PROBE = f"{PROBE_MODULE}:ProbeConstant-v0"

@@ -80,7 +80,7 @@ def test_a_sweeps_runs_share_compiled_functions_and_train_as_without_them(tmp_pa
 
     from polyrl.experiments.backends import COMPILE_CACHE
     from polyrl.reporting.run_identity import results_digest
-    from polyrl.training.config import TrainConfig
+    from polyrl.settings import TrainConfig
     from polyrl.training.launch import start_run
 
     f = sweep_file(tmp_path, 'env = ["Pendulum-v1"]\nexplorer = ["gaussian"]\nseed = [0, 1]\n')

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from polyrl.explore import Explorer, explorer_names, make_explorer
-from polyrl.training.config import explorer_params
+from polyrl.settings.schema import explorer_params
 
 ALL = ("gaussian", "none", "ou", "pink", "polyrl", "polyrl-2021", "uniform", "warmup")
 LOW = np.array([-1.0, -0.5, 0.0])

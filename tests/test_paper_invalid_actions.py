@@ -11,7 +11,7 @@ import pytest
 
 from polyrl.cli.main import main
 from polyrl.explore import make_explorer
-from polyrl.training import get_preset, resolve_config
+from polyrl.settings import get_preset, resolve_config
 from polyrl.training.rollout import EnvRunner, TransitionBlock
 from polyrl.training.run_dir import RunDirectory
 

@@ -7,9 +7,11 @@ import pytest
 from stable_baselines3.common.env_util import make_vec_env
 
 from polyrl.integrations.sb3_models import DDPGRandomStart
-from polyrl.training import checkpoint, get_preset, resolve_config, start_run
-from polyrl.training.config import LoopConfig
-from polyrl.training.environment import make_env
+from polyrl.settings import get_preset, resolve_config
+from polyrl.launch import start_run
+from polyrl.training import checkpoint
+from polyrl.settings import LoopConfig
+from polyrl.envs.making import make_env
 from polyrl.training.launch import _fresh_state
 from polyrl.training.run_dir import CHECKPOINT
 from polyrl.training.run_state import checkpoint_contents

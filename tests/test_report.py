@@ -12,9 +12,9 @@ from PIL import Image
 from scipy import stats
 
 from polyrl.cli.main import main
-from polyrl.training.config import resolve_config
+from polyrl.settings import resolve_config
 from polyrl.training.launch import start_run
-from polyrl.training.presets import get_preset
+from polyrl.settings import get_preset
 from polyrl.training.run_dir import RunDirectory
 
 TINY = {

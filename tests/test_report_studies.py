@@ -13,9 +13,9 @@ from scipy import stats
 
 from polyrl.reporting.build import build_report
 from polyrl.reporting.sensitivity_section import SensitivityPoint, choose
-from polyrl.training.config import resolve_config
+from polyrl.settings import resolve_config
 from polyrl.training.launch import start_run
-from polyrl.training.presets import get_preset
+from polyrl.settings import get_preset
 
 LOOP = {
     "steps": 300,

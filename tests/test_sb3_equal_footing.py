@@ -14,7 +14,7 @@ from polyrl.experiments.grid import expand
 from polyrl.experiments.sweep_file import load_sweep
 from polyrl.integrations import SB3_AGENTS
 from polyrl.integrations.sb3_models import AGENTS
-from polyrl.training.environment import make_env
+from polyrl.envs.making import make_env
 from polyrl.training.evaluation import Evaluator
 from polyrl.training.external_learners import SB3_TWINS
 from polyrl.training.seeding import Streams

@@ -9,7 +9,7 @@ import pytest
 
 import polyrl
 from polyrl.cli.main import main
-from polyrl.training import LoopConfig
+from polyrl.settings import LoopConfig
 
 WRONG_IN_FILE = [
     ("steps = true", "steps must be an integer >= 1, got True"),

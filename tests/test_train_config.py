@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from polyrl.training import LoopConfig, get_preset, load_toml, resolve_config
-from polyrl.training.config import TrainConfig
+from polyrl.settings import LoopConfig, get_preset, load_toml, resolve_config
+from polyrl.settings import TrainConfig
 
 
 def test_paper_preset_holds_every_number_of_the_paper() -> None:
@@ -38,14 +38,14 @@ def test_preset_is_overridden_by_file_which_is_overridden_by_command_line(tmp_pa
 
 
 def test_preset_explorer_values_apply_per_strategy() -> None:
-    gaussian = resolve_config(get_preset("paper"), cli_values={"loop": {"explorer": "gaussian"}})
+    gaussian = resolve_config(get_preset("paper"), given={"loop": {"explorer": "gaussian"}})
     assert gaussian.explorer == {"sigma": 0.1}
-    ou = resolve_config(get_preset("paper"), cli_values={"loop": {"explorer": "ou"}})
+    ou = resolve_config(get_preset("paper"), given={"loop": {"explorer": "ou"}})
     assert "persistence_length" not in ou.explorer
 
 
 def test_config_round_trips_through_its_dict() -> None:
-    config = resolve_config(get_preset("fast"), cli_values={"loop": {"agent": "td3"}})
+    config = resolve_config(get_preset("fast"), given={"loop": {"agent": "td3"}})
     assert TrainConfig.from_dict(config.to_dict()) == config
 
 
@@ -87,7 +87,7 @@ def test_unknown_toml_key_names_the_closest_valid_key(tmp_path) -> None:
 )
 def test_invalid_hyperparameters_are_refused_with_their_range(section, key, value, message):
     with pytest.raises(ValueError, match=message):
-        resolve_config(get_preset("fast"), cli_values={section: {key: value}})
+        resolve_config(get_preset("fast"), given={section: {key: value}})
 
 
 def test_a_block_larger_than_its_buffer_is_refused() -> None:
@@ -97,14 +97,14 @@ def test_a_block_larger_than_its_buffer_is_refused() -> None:
 
 def test_unknown_names_suggest_the_closest_ones() -> None:
     with pytest.raises(ValueError, match=r"unknown agent 'ddgp'; did you mean 'ddpg'"):
-        resolve_config(get_preset("fast"), cli_values={"loop": {"agent": "ddgp"}})
+        resolve_config(get_preset("fast"), given={"loop": {"agent": "ddgp"}})
     with pytest.raises(ValueError, match=r"unknown explorer 'gausian'; did you mean 'gaussian'"):
-        resolve_config(get_preset("fast"), cli_values={"loop": {"explorer": "gausian"}})
+        resolve_config(get_preset("fast"), given={"loop": {"explorer": "gausian"}})
     # A setting of another learner or strategy is refused, not ignored.
     with pytest.raises(ValueError, match="policy_delay"):
-        resolve_config(get_preset("fast"), cli_values={"agent": {"policy_delay": 2}})
+        resolve_config(get_preset("fast"), given={"agent": {"policy_delay": 2}})
     with pytest.raises(ValueError, match="parameter of explorer 'polyrl'"):
-        resolve_config(get_preset("fast"), cli_values={"explorer": {"sigma": 0.2}})
+        resolve_config(get_preset("fast"), given={"explorer": {"sigma": 0.2}})
 
 
 def test_settings_renamed_since_runs_were_written_are_read_under_their_new_names(tmp_path):

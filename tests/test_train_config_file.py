@@ -12,7 +12,7 @@ import pytest
 from polyrl.cli.main import main
 from polyrl.experiments.grid import expand
 from polyrl.experiments.sweep_file import load_sweep
-from polyrl.training import get_preset, load_toml, resolve_config
+from polyrl.settings import get_preset, load_toml, resolve_config
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 TABLES = """

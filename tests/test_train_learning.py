@@ -14,15 +14,11 @@ import numpy as np
 import pytest
 
 from polyrl.agents import get_learner
-from polyrl.training import (
-    RunDirectory,
-    checkpoint,
-    get_preset,
-    resolve_config,
-    start_run,
-    state_decoding,
-)
-from polyrl.training.environment import agent_spec, make_env
+from polyrl.settings import get_preset, resolve_config
+from polyrl.launch import start_run
+from polyrl.training import RunDirectory, checkpoint, state_decoding
+from polyrl.envs.making import make_env
+from polyrl.training.environment import agent_spec
 from polyrl.training.seeding import Streams
 
 SMALL_NETWORKS = {"hidden_sizes": (64, 64), "batch_size": 64}
@@ -35,7 +31,7 @@ PENDULUM = {
 
 def _run(tmp_path, name: str, **loop) -> list[dict[str, str]]:
     config = resolve_config(
-        get_preset("fast"), cli_values={"loop": {**PENDULUM, **loop}, "agent": SMALL_NETWORKS}
+        get_preset("fast"), given={"loop": {**PENDULUM, **loop}, "agent": SMALL_NETWORKS}
     )
     start_run(config, tmp_path / name, progress=False)
     return RunDirectory(tmp_path / name).read_metrics()
@@ -83,7 +79,7 @@ def test_exploration_phase_changes_the_critic_and_never_the_actor(tmp_path) -> N
         arrays = {name: data[name] for name in data.files}
     saved = json.loads(arrays.pop(checkpoint.META).tobytes())["state"]
     env = make_env("Pendulum-v1")
-    config = resolve_config(get_preset("fast"), cli_values={"agent": SMALL_NETWORKS})
+    config = resolve_config(get_preset("fast"), given={"agent": SMALL_NETWORKS})
     initial = get_learner("ddpg").init(
         Streams(2).jax_key("networks"), agent_spec(env), config.agent
     )

@@ -7,7 +7,9 @@ import pytest
 
 from polyrl.agents import learner_names
 from polyrl.explore import explorer_names
-from polyrl.training import RunDirectory, get_preset, resolve_config, start_run
+from polyrl.settings import get_preset, resolve_config
+from polyrl.launch import start_run
+from polyrl.training import RunDirectory
 
 STEP_SIZE = 0.0004  # b0: consecutive actions of one chain are this far apart, at most
 
@@ -19,7 +21,7 @@ def _explore_only(tmp_path, env: str) -> tuple[np.ndarray, list[dict[str, str]]]
         "eval_episodes": 1, "eval_max_steps": 10,
     }  # fmt: skip
     config = resolve_config(
-        get_preset("fast"), cli_values={"loop": loop, "agent": {"hidden_sizes": (8,)}}
+        get_preset("fast"), given={"loop": loop, "agent": {"hidden_sizes": (8,)}}
     )
     start_run(config, tmp_path / env, progress=False)
     run = RunDirectory(tmp_path / env)
@@ -56,7 +58,7 @@ def _short_run(tmp_path, agent: str, explorer: str) -> list[dict[str, str]]:
         "log_every": 200, "eval_every": 400, "eval_episodes": 1, "eval_max_steps": 20,
     }  # fmt: skip
     agent_values = {"hidden_sizes": (8,), "batch_size": 8}
-    config = resolve_config(get_preset("fast"), cli_values={"loop": loop, "agent": agent_values})
+    config = resolve_config(get_preset("fast"), given={"loop": loop, "agent": agent_values})
     start_run(config, tmp_path / f"{agent}-{explorer}", progress=False)
     return RunDirectory(tmp_path / f"{agent}-{explorer}").read_metrics()
 
@@ -91,7 +93,7 @@ def test_the_loop_is_a_setting_of_its_own(tmp_path) -> None:
         ("polyrl", "off-policy", ["train", "train"]),
     ):
         values = {"loop": {**loop, "explorer": explorer, "algorithm": algorithm}}
-        config = resolve_config(get_preset("fast"), cli_values=values)
+        config = resolve_config(get_preset("fast"), given=values)
         assert config.loop.algorithm == algorithm
         start_run(config, tmp_path / algorithm, progress=False)
         assert [r["phase"] for r in RunDirectory(tmp_path / algorithm).read_metrics()] == phases

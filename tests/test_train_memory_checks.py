@@ -12,8 +12,9 @@ from polyrl import replay
 from polyrl.agents import get_learner
 from polyrl.checks import machine_memory
 from polyrl.cli.main import main
-from polyrl.training import LoopConfig, get_preset, resolve_config
-from polyrl.training.environment import agent_spec, make_env
+from polyrl.settings import LoopConfig, get_preset, resolve_config
+from polyrl.envs.making import make_env
+from polyrl.training.environment import agent_spec
 from polyrl.training.memory import estimate
 from polyrl.training.untrained import UntrainedRunWarning
 
@@ -27,7 +28,7 @@ def _nbytes(tree) -> int:
 @pytest.mark.parametrize(("explorer", "agent"), [("gaussian", "td3"), ("polyrl", "sac")])
 def test_the_estimate_counts_what_the_run_allocates(explorer, agent) -> None:
     loop = {"env": "Pendulum-v1", "explorer": explorer, "agent": agent, "buffer_size": 3000}
-    config = resolve_config(get_preset("fast"), cli_values={"loop": loop})
+    config = resolve_config(get_preset("fast"), given={"loop": loop})
     spec = agent_spec(make_env("Pendulum-v1"))
     parts = estimate(config, spec).parts
     learner = get_learner(agent).init(jax.random.PRNGKey(0), spec, config.agent)

@@ -10,7 +10,8 @@ from __future__ import annotations
 import pytest
 
 import polyrl.training.launch as launch
-from polyrl.training import get_preset, resolve_config, start_run
+from polyrl.settings import get_preset, resolve_config
+from polyrl.launch import start_run
 from polyrl.training.session import TrainingSession
 
 
@@ -49,7 +50,7 @@ def _run(tmp_path, **loop) -> None:
         "eval_every": 1000, "eval_episodes": 1, "eval_max_steps": 5, **loop,
     }  # fmt: skip
     agent = {"hidden_sizes": (8,), "batch_size": 4}
-    config = resolve_config(get_preset("fast"), cli_values={"loop": loop, "agent": agent})
+    config = resolve_config(get_preset("fast"), given={"loop": loop, "agent": agent})
     start_run(config, tmp_path / "run", progress=False)
 
 

@@ -7,7 +7,8 @@ import csv
 import pytest
 
 from polyrl.reporting.build import build_report
-from polyrl.training import get_preset, resolve_config, start_run
+from polyrl.settings import get_preset, resolve_config
+from polyrl.launch import start_run
 from polyrl.training.run_dir import ACCOUNTING_COLUMNS, RunDirectory
 
 # Algorithm 1 in two cycles of E = 200 exploration and T = 300 policy steps; both buffers

@@ -14,11 +14,15 @@ The package's functions are ``polyrl.api``'s; importing them loads neither JAX n
 from __future__ import annotations
 
 from polyrl.envs.registration import register_envs as _register_envs
+from polyrl.integrations.sb3_learners import register_sb3_learners as _register_sb3_learners
 from polyrl.version import __version__
 
 # Registers the polyrl gymnasium ids (polyrl/Maze2D-v0, polyrl/Sparse*-v0) by entry-point
 # strings: this imports gymnasium, but neither MuJoCo nor the environment modules.
 _register_envs()
+# The Stable-Baselines3 learners join the settings' catalogue (data only: no torch), so
+# that every layer that names learners knows them without importing a layer above it.
+_register_sb3_learners()
 
 from polyrl.api import load, report, resume, sweep, train  # noqa: E402  (after registering)
 

@@ -1,4 +1,4 @@
-"""polyrl from Python: train, sweep, report and load, each in one call.
+"""polyrl from Python: train, resume, sweep, benchmark, report and load, each in one call.
 
     import polyrl
     run = polyrl.train("Hopper-v5", explorer="polyrl", agent="ddpg", preset="fast",
@@ -10,7 +10,8 @@ Every setting of ``polyrl train`` is a keyword argument of ``train``, named as i
 (``learning_starts=1000``, ``hidden_sizes=(64, 64)``, ``persistence_length=0.04``) and
 validated the same way; a strategy's setting named like a loop setting takes the
 prefix ``explorer_`` (``explorer_steps``), as its flag does. The command line calls these
-same functions.
+same functions. Importing this module loads neither JAX nor torch: each function imports
+what it runs when it is called.
 """
 
 from __future__ import annotations
@@ -21,26 +22,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from polyrl.agents import learner_names
-from polyrl.checks import (
-    require_choice,
-    require_int_at_least,
-    require_output_dir,
-    unknown_name_message,
-)
-from polyrl.integrations import SB3_AGENTS
-from polyrl.training import DEFAULT_PRESET, LoopConfig, get_preset, load_toml, resolve_config
-from polyrl.training.config import (
-    LOOP_FIELDS,
-    RENAMED_LOOP_FIELDS,
-    agent_fields,
-    explorer_params,
-    merge_layers,
-)
-from polyrl.training.environment import check_env
-from polyrl.training.external_learners import default_explorer, is_external, refuse_inexpressible
-
-Sections = dict[str, dict[str, Any]]
+from polyrl.checks import require_output_dir
+from polyrl.settings import DEFAULT_PRESET, get_preset, load_toml, resolve_config
+from polyrl.settings.keywords import split_keywords
+from polyrl.settings.merge import Sections
 
 
 @dataclass(frozen=True)
@@ -62,8 +47,6 @@ class Run:
     @property
     def agent(self) -> Any:
         """The trained policy (``polyrl.load(path)``): ``act(obs)`` and ``predict(obs)``."""
-        from polyrl.integrations.loading import load  # JAX or torch: loaded when asked for
-
         return load(self.path)
 
 
@@ -98,7 +81,7 @@ def train(
     """
     out = require_output_dir("out", out)
     file_values = load_toml(config) if config is not None else None
-    given = split_settings({"env": env, **settings}, preset, file_values)
+    given = split_keywords({"env": env, **settings})
     return train_from_layers(
         preset, file_values, given, out=out, force=force, progress=progress, callback=callback
     )
@@ -115,77 +98,19 @@ def train_from_layers(
     callback: Callable[[Any], Any] | None = None,
 ) -> Run:
     """Train from the three layers (preset < file < given), polyrl's learners or SB3's."""
-    preset_values = get_preset(preset)
-    agent = merge_layers(preset_values, file_values, given)["loop"].get("agent", LoopConfig.agent)
-    if agent in SB3_AGENTS:
-        if callback is not None:
-            raise ValueError(f"{agent} runs Stable-Baselines3's own loop and takes no callback")
-        return _train_sb3(agent, preset_values, file_values, given, out, force, progress)
-    config = resolve_config(preset_values, file_values, given)
-    check_env(config.loop.env, config.loop.env_kwargs)
-    # Imported once the settings are valid: the loops import JAX.
-    from polyrl.training.launch import start_run as _start_run
+    from polyrl.launch import start_run  # imported once the settings are valid
 
-    result = _start_run(config, out, force=force, progress=progress, callback=callback)
-    return Run(result.path, result.env_step, result.last_eval, result.sps)
-
-
-def train_config(
-    config: Any, out: str | os.PathLike, *, force: bool = False, progress: bool = True
-) -> Run:
-    """Train a resolved ``TrainConfig`` into ``out``, with polyrl's learner or SB3's (the
-    way a sweep's runs start)."""
-    if is_external(config.loop.agent):
-        # Imported here: torch and SB3 load only for these runs.
-        from polyrl.integrations.sb3_baselines import train_sb3_config
-        from polyrl.training.run_lock import held
-
-        with held(out, "--out"):  # one process per run directory, as for polyrl's learners
-            train_sb3_config(config, Path(out), force=force, progress=progress)
-        status = _status(Path(out))
-        return Run(Path(out), int(status["env_step"]), status.get("last_eval"), None)
-    from polyrl.training.launch import start_run as _start_run
-
-    result = _start_run(config, out, force=force, progress=progress)
+    config = resolve_config(get_preset(preset), file_values, given)
+    result = start_run(config, out, force=force, progress=progress, callback=callback)
     return Run(result.path, result.env_step, result.last_eval, result.sps)
 
 
 def resume(out: str | os.PathLike, *, progress: bool = True, callback: Any = None) -> Run:
     """Continue the run in ``out`` from its last checkpoint (``polyrl train --resume``)."""
-    from polyrl.training.launch import resume_run as _resume_run
+    from polyrl.launch import resume_run
 
-    result = _resume_run(out, progress=progress, callback=callback)
+    result = resume_run(out, progress=progress, callback=callback)
     return Run(result.path, result.env_step, result.last_eval, result.sps)
-
-
-def split_settings(
-    settings: dict[str, Any], preset: str = DEFAULT_PRESET, file_values: Sections | None = None
-) -> Sections:
-    """Flat keyword settings into the loop, agent and explorer sections, by name: a loop
-    setting, a setting of the chosen learner, or one of the chosen strategy (``explorer_X``
-    for a strategy setting ``X`` named like a loop setting)."""
-    chosen = merge_layers(get_preset(preset), file_values, {"loop": settings})["loop"]
-    agent = chosen.get("agent", LoopConfig.agent)
-    explorer = chosen.get("explorer", default_explorer(agent, LoopConfig.explorer))
-    require_choice("agent", agent, [*learner_names(), *SB3_AGENTS])
-    # SB3's learners take the settings of their JAX twins.
-    agent_keys = agent_fields(agent)
-    explorer_keys = explorer_params(explorer)
-    sections: Sections = {"loop": {}, "agent": {}, "explorer": {}}
-    for key, value in settings.items():
-        prefixed = key.removeprefix("explorer_")
-        if key in LOOP_FIELDS or key in RENAMED_LOOP_FIELDS:
-            sections["loop"][key] = value
-        elif key in agent_keys:
-            sections["agent"][key] = value
-        elif key in explorer_keys or (prefixed != key and prefixed in explorer_keys):
-            sections["explorer"][prefixed if prefixed in explorer_keys else key] = value
-        else:
-            valid = [*LOOP_FIELDS, *agent_keys, *explorer_keys]
-            raise ValueError(
-                unknown_name_message(f"setting (for {agent} with {explorer})", key, valid)
-            )
-    return sections
 
 
 def sweep(
@@ -199,23 +124,85 @@ def sweep(
     retry_failed: bool = False,
     progress: bool = True,
 ) -> Any:
-    """Run the grid of sweep file ``file`` (``polyrl sweep``); returns its summary
-    (total, completed, failed, skipped). Rerunning skips what is done."""
-    from polyrl.experiments.backends import BACKENDS, make_backend
+    """Run the grid of sweep file ``file`` (``polyrl sweep``) into ``out`` (default
+    ``sweeps/<file name>``); returns its summary (``polyrl.experiments.runner.SweepSummary``:
+    total, completed, failed, skipped). Rerunning skips what is done and resumes what was
+    interrupted."""
     from polyrl.experiments.grid import expand
-    from polyrl.experiments.runner import run_sweep
-    from polyrl.experiments.store import SweepStore
+    from polyrl.experiments.runner import Execution, run_grid
     from polyrl.experiments.sweep_file import load_sweep
 
-    require_choice("backend", backend, BACKENDS)
-    if workers is not None:
-        require_int_at_least("workers", workers, 1)
-    require_int_at_least("threads", threads, 1)
     file = Path(file)
     runs = expand(load_sweep(file))
-    store = SweepStore(Path(out) if out is not None else Path("sweeps") / file.stem)
-    engine = make_backend(backend, store.path, workers=workers, address=address, threads=threads)
-    return run_sweep(store, runs, file, engine, retry_failed=retry_failed, progress=progress)
+    where = require_output_dir("out", Path("sweeps") / file.stem if out is None else out)
+    execution = Execution(backend, workers, threads, address, retry_failed, progress)
+    return run_grid(where, runs, file, execution)
+
+
+@dataclass(frozen=True)
+class StudyResult:
+    """What ``benchmark`` did.
+
+    Attributes:
+        path: the study directory.
+        summary: the sweep's (total, completed, failed, skipped runs).
+        report: the report written into ``path/report`` (its ``html`` and ``markdown``);
+            None where no run completed.
+    """
+
+    path: Path
+    summary: Any
+    report: Any
+
+
+def benchmark(
+    suite: str,
+    *,
+    budget: str = "small",
+    seeds: int | None = None,
+    steps: int | None = None,
+    only: list[str] | None = None,
+    out: str | os.PathLike | None = None,
+    backend: str = "local",
+    workers: int | None = None,
+    threads: int = 1,
+    address: str | None = None,
+    retry_failed: bool = False,
+    progress: bool = True,
+) -> StudyResult:
+    """Run the benchmark suite ``suite`` at ``budget`` (``polyrl benchmark``) into ``out``
+    (default ``studies/SUITE-BUDGET``), then write its report into ``out/report``.
+
+    ``seeds`` and ``steps`` replace the budget's; ``only`` trains those runs of the suite
+    alone (the names its runs.csv lists). Rerunning skips what is done and resumes what
+    was interrupted; the report is written again from every run in ``out``.
+    """
+    from polyrl.experiments.runner import Execution
+    from polyrl.experiments.study import reproduce_commands, run_study
+    from polyrl.experiments.suites import load_suite, select_runs
+
+    execution = Execution(backend, workers, threads, address, retry_failed, progress)
+    whole = load_suite(suite, budget, seeds=seeds, steps=steps)
+    chosen = whole if only is None else select_runs(whole, only)
+    default_out = Path("studies") / f"{whole.name}-{whole.budget}"
+    where = require_output_dir("out", default_out if out is None else out)
+    summary = run_study(chosen, where, execution)
+    if summary.completed == 0:
+        return StudyResult(where, summary, None)
+    from polyrl.reporting.build import build_report
+    from polyrl.reporting.study_page import suite_page
+
+    page = suite_page(chosen, reproduce_commands(whole, steps), steps)
+    return StudyResult(where, summary, build_report([where], where / "report", study=page))
+
+
+def report(*paths: str | os.PathLike, out: str | os.PathLike = "report") -> Any:
+    """Figures, tables and statistics of run and sweep directories (``polyrl report``);
+    returns what it wrote (``html`` and ``markdown`` paths) and the runs it left out or
+    flagged (``polyrl.reporting.build.BuiltReport``)."""
+    from polyrl.reporting.build import build_report
+
+    return build_report([Path(p) for p in paths], Path(out))
 
 
 def load(path: str | os.PathLike, policy: str = "final") -> Any:
@@ -230,39 +217,3 @@ def load(path: str | os.PathLike, policy: str = "final") -> Any:
     from polyrl.integrations.loading import load as load_any
 
     return load_any(path, policy=policy)
-
-
-def report(*paths: str | os.PathLike, out: str | os.PathLike = "report") -> Any:
-    """Figures, tables and statistics of run and sweep directories (``polyrl report``);
-    returns what it wrote (``html`` and ``markdown`` paths) and the runs it left out or
-    flagged (``polyrl.reporting.build.BuiltReport``)."""
-    from polyrl.reporting.build import build_report
-
-    return build_report([Path(p) for p in paths], Path(out))
-
-
-# --- Stable-Baselines3 baselines ------------------------------------------------------------
-
-
-def _train_sb3(
-    agent: str,
-    preset_values: Sections,
-    file_values: Sections | None,
-    given_values: Sections,
-    out: str | os.PathLike,
-    force: bool,
-    progress: bool,
-) -> Run:
-    """Train a Stable-Baselines3 baseline into a run directory of polyrl's format, from
-    the same layers and resolved config as a JAX run of its twin learner
-    (``polyrl.training.external_learners``)."""
-    refuse_inexpressible(agent, merge_layers({}, file_values, given_values))
-    config = resolve_config(preset_values, file_values, given_values)
-    check_env(config.loop.env, config.loop.env_kwargs)
-    return train_config(config, out, force=force, progress=progress)
-
-
-def _status(path: Path) -> dict[str, Any]:
-    from polyrl.training import RunDirectory
-
-    return RunDirectory(path).status() or {}

@@ -12,15 +12,12 @@ from __future__ import annotations
 
 import argparse
 import os
-import shlex
 import sys
 from pathlib import Path
 
 from polyrl.checks import require_output_dir
-from polyrl.cli.sweep import add_backend_arguments, check_backend_arguments
-from polyrl.experiments.backends import make_backend
+from polyrl.cli.sweep import add_backend_arguments, check_backend_arguments, print_summary
 from polyrl.experiments.estimate import MEASURE_STEPS, Estimate, estimate_wall_time
-from polyrl.experiments.runner import run_sweep
 from polyrl.experiments.store import SweepStore
 from polyrl.experiments.suites import SuiteRuns, load_suite, select_runs, suite_names
 
@@ -58,53 +55,41 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     check_backend_arguments(args)
+    if args.dry_run:
+        return _dry_run(args)
+    from polyrl.api import benchmark
+
+    whole = load_suite(args.suite, args.budget, seeds=args.seeds, steps=args.steps)
+    print(_describe(whole if args.only is None else select_runs(whole, args.only)), flush=True)
+    study = benchmark(
+        args.suite, budget=args.budget, seeds=args.seeds, steps=args.steps, only=args.only,
+        out=args.out, backend=args.backend, workers=args.workers, threads=args.threads,
+        address=args.address, retry_failed=args.retry_failed, progress=args.progress,
+    )  # fmt: skip
+    print_summary(study.summary, study.path)
+    if study.report is None:
+        print("no completed run: no report written")
+        return 1
+    print(f"report: {study.report.html}")
+    return 1 if study.summary.failed else 0
+
+
+def _dry_run(args: argparse.Namespace) -> int:
+    """List the runs and estimate the study's wall time from short runs timed now."""
     workers = (os.cpu_count() or 1) if args.workers is None else args.workers
     whole = load_suite(args.suite, args.budget, seeds=args.seeds, steps=args.steps)
     suite = whole if args.only is None else select_runs(whole, args.only)
     default_out = Path("studies") / f"{suite.name}-{suite.budget}"
     out = require_output_dir("--out", default_out if args.out is None else args.out)
-    store = SweepStore(out)
-    if args.dry_run:
-        _list_runs(suite, store)
-        print(f"measuring: one timed run of {MEASURE_STEPS} steps per learner ...", flush=True)
-        try:
-            estimate = estimate_wall_time(suite.runs, workers, args.threads)
-        except RuntimeError as err:  # a timed run failed: the runs are listed, no estimate
-            print(f"polyrl benchmark: no estimate: {err}", file=sys.stderr)
-            return 1
-        _print_estimate(estimate, args.backend)
-        return 0
-    print(_describe(suite), flush=True)
-    backend = make_backend(
-        args.backend, out, workers=workers, address=args.address, threads=args.threads
-    )
-    summary = run_sweep(
-        store, suite.runs, suite.path, backend, retry_failed=args.retry_failed,
-        progress=args.progress,
-    )  # fmt: skip
-    print(
-        f"{summary.total} runs in {out}: {summary.completed} completed, {summary.failed} failed"
-        + (f" ({summary.skipped} skipped as already done)" if summary.skipped else "")
-    )
-    if summary.failed:
-        print(f"see `polyrl status {out}`; rerun failed runs with --retry-failed")
-    if summary.completed == 0:
-        print("no completed run: no report written")
+    _list_runs(suite, SweepStore(out))
+    print(f"measuring: one timed run of {MEASURE_STEPS} steps per learner ...", flush=True)
+    try:
+        estimate = estimate_wall_time(suite.runs, workers, args.threads)
+    except RuntimeError as err:  # a timed run failed: the runs are listed, no estimate
+        print(f"polyrl benchmark: no estimate: {err}", file=sys.stderr)
         return 1
-    # Imported here: the report's plotting stack loads only when a report is written.
-    from polyrl.reporting.build import build_report
-
-    report = build_report(
-        [out],
-        out / "report",
-        opening=_opening(suite, args, out),
-        reproduce=_reproduce(whole, args),
-        coverage_steps=suite.coverage_steps,
-        coverage_seeds=suite.coverage_seeds,
-        workers=workers if args.backend == "local" else 1,
-    )
-    print(f"report: {report.html}")
-    return 1 if summary.failed else 0
+    _print_estimate(estimate, args.backend)
+    return 0
 
 
 def _describe(suite: SuiteRuns) -> str:
@@ -147,52 +132,3 @@ def _duration(seconds: float) -> str:
     if minutes < 60:
         return f"{max(minutes, 1)} min"
     return f"{minutes // 60} h {minutes % 60:02d} min"
-
-
-def _command(suite: SuiteRuns, args: argparse.Namespace) -> list[str]:
-    """The command line of this study (without --only and --out)."""
-    command = ["polyrl", "benchmark", suite.name, "--budget", suite.budget]
-    return (
-        command
-        + ["--seeds", str(suite.seeds)]
-        + (["--steps", str(args.steps)] if args.steps else [])
-    )
-
-
-def _reproduce(suite: SuiteRuns, args: argparse.Namespace):
-    """The command that trains one run of the study again, into a study folder of its own
-    (the same seed on the same machine gives the same run)."""
-    names = {r.name for r in suite.runs}
-    out = f"reproduce/{suite.name}-{suite.budget}"
-
-    def command(run) -> str:
-        name = run.path.name
-        if name not in names:  # a run the suite does not define (copied in by hand)
-            return ""
-        return shlex.join([*_command(suite, args), "--only", name, "--out", out])
-
-    return command
-
-
-def _opening(suite: SuiteRuns, args: argparse.Namespace, study: Path):
-    """The report's first blocks: which suite, which budget, the command, and in the maze
-    the training episodes that found the goal."""
-    from polyrl.reporting.coverage_section import goal_episodes_section
-    from polyrl.reporting.methods import group_by_method
-    from polyrl.reporting.run_records import load_runs
-
-    command = _command(suite, args)
-
-    def write(doc, out: Path) -> None:
-        doc.paragraph(
-            f"Benchmark suite {suite.name}: {suite.description}. Budget {suite.budget}"
-            + (f" ({suite.budget_description})" if suite.budget_description else "")
-            + f"; {suite.seeds} seed(s) per cell. Command: `{shlex.join(command)}`."
-        )
-        records, _ = load_runs([study])
-        for env in suite.envs:
-            runs = [r for r in records if r.env == env]
-            if runs:
-                goal_episodes_section(doc, out, env, group_by_method(runs))
-
-    return write

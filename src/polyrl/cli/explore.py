@@ -29,7 +29,7 @@ from polyrl.cli.env_kwargs import add_env_kwargs
 from polyrl.envs import position_xy
 from polyrl.explore import explorer_names, make_explorer
 from polyrl.explore.trace import summarise
-from polyrl.training.environment import check_env
+from polyrl.envs.making import check_env
 from polyrl.training.run_dir import RunDirectory
 
 

@@ -12,9 +12,9 @@ import argparse
 from pathlib import Path
 
 from polyrl.checks import require_int_at_least, require_output_dir, unknown_name_message
-from polyrl.experiments.backends import BACKENDS, make_backend
+from polyrl.experiments.backends import BACKENDS
 from polyrl.experiments.grid import expand
-from polyrl.experiments.runner import run_sweep
+from polyrl.experiments.runner import SweepSummary
 from polyrl.experiments.store import SweepStore
 from polyrl.experiments.sweep_file import load_sweep
 
@@ -68,29 +68,33 @@ def check_backend_arguments(args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     check_backend_arguments(args)
-    spec = load_sweep(args.file)
-    runs = expand(spec)
     out = require_output_dir(
         "--out", Path("sweeps") / args.file.stem if args.out is None else args.out
     )
-    store = SweepStore(out)
     if args.dry_run:
+        runs = expand(load_sweep(args.file))
+        store = SweepStore(out)
         width = max(len(r.name) for r in runs)
         for r in runs:
             state = store.state(r.name).state if store.run_path(r.name).exists() else "pending"
             print(f"{r.name:<{width}}  {state}")
         print(f"{len(runs)} runs in {out} (dry run: nothing started)")
         return 0
-    backend = make_backend(
-        args.backend, out, workers=args.workers, address=args.address, threads=args.threads
-    )
-    summary = run_sweep(
-        store, runs, args.file, backend, retry_failed=args.retry_failed, progress=args.progress
-    )
+    from polyrl.api import sweep
+
+    summary = sweep(
+        args.file, out=out, backend=args.backend, workers=args.workers, threads=args.threads,
+        address=args.address, retry_failed=args.retry_failed, progress=args.progress,
+    )  # fmt: skip
+    print_summary(summary, out)
+    return 1 if summary.failed else 0
+
+
+def print_summary(summary: SweepSummary, out: Path) -> None:
+    """What a sweep or a study did, in one or two lines."""
     print(
         f"{summary.total} runs in {out}: {summary.completed} completed, {summary.failed} failed"
         + (f" ({summary.skipped} skipped as already done)" if summary.skipped else "")
     )
     if summary.failed:
         print(f"see `polyrl status {out}`; rerun failed runs with --retry-failed")
-    return 1 if summary.failed else 0

@@ -18,24 +18,14 @@ import math
 from pathlib import Path
 from typing import Any
 
-from polyrl.agents import learner_names
+from polyrl.agents import learner_names as jax_learner_names
 from polyrl.agents.config import SETTING_HELP
 from polyrl.checks import require_output_dir
 from polyrl.cli.env_kwargs import add_env_kwargs
 from polyrl.explore import explorer_names
-from polyrl.integrations import SB3_AGENTS
-from polyrl.training import (
-    DEFAULT_PRESET,
-    PRESETS,
-    LoopConfig,
-    load_toml,
-)
-from polyrl.training.config import (
-    LOOP_FIELDS,
-    agent_fields,
-    explorer_param_help,
-    explorer_params,
-)
+from polyrl.settings import DEFAULT_PRESET, LOOP_FIELDS, PRESETS, LoopConfig, load_toml
+from polyrl.settings.learners import learner_names
+from polyrl.settings.schema import agent_fields, explorer_param_help, explorer_params
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -62,16 +52,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         if field.name == "env_kwargs":  # KEY=VALUE items, not one value
             add_env_kwargs(loop, "loop.env_kwargs", argparse.SUPPRESS)
             continue
-        choices = {"agent": [*learner_names(), *SB3_AGENTS], "explorer": explorer_names()}.get(
-            field.name
-        )
+        choices = {"agent": learner_names(), "explorer": explorer_names()}.get(field.name)
         help_text = field.metadata["help"]
         if choices:
             help_text += f": {', '.join(choices)}"
         shown = _preset_values("loop", field.name, field.default)
         _add_setting(loop, "loop", field.name, field.default, help_text, shown, kind=field.type)
     agent = p.add_argument_group("learner settings (defaults: the preset, else the learner's)")
-    for name, default in _union(agent_fields(a) for a in learner_names()).items():
+    for name, default in _union(agent_fields(a) for a in jax_learner_names()).items():
         _add_setting(
             agent,
             "agent",
@@ -91,7 +79,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         f"Tables of settings ({', '.join(tables)}) are set in the config file's [explorer] table.",
     )
     # A strategy's setting named like a loop or learner setting gets a prefixed flag.
-    taken = set(LOOP_FIELDS) | set(_union(agent_fields(a) for a in learner_names()))
+    taken = set(LOOP_FIELDS) | set(_union(agent_fields(a) for a in jax_learner_names()))
     for name, default in _union(explorer_params(e) for e in explorer_names()).items():
         if isinstance(default, dict):
             continue  # a table of settings: set in the config file's [explorer] table
@@ -243,7 +231,7 @@ def _strategy_defaults(name: str, users: list[str]) -> str:
 
 def _learner_defaults(name: str) -> str:
     return ", ".join(
-        f"{a}: {_format(agent_fields(a)[name])}" for a in learner_names() if name in agent_fields(a)
+        f"{a}: {_format(agent_fields(a)[name])}" for a in jax_learner_names() if name in agent_fields(a)
     )
 
 

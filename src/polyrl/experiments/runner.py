@@ -1,4 +1,9 @@
-"""Running a sweep: record it, skip what is done, run the rest, and show the progress."""
+"""Running a sweep: record it, skip what is done, run the rest, and show the progress.
+
+``run_grid`` is the one way a grid of runs executes, for ``polyrl sweep``, ``polyrl
+benchmark`` and the demo alike: where (``Execution``: the backend, its workers and
+threads), then ``run_sweep``.
+"""
 
 from __future__ import annotations
 
@@ -13,7 +18,8 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from polyrl.experiments.backends import Backend
+from polyrl.checks import require_choice, require_int_at_least
+from polyrl.experiments.backends import BACKENDS, Backend, make_backend
 from polyrl.experiments.grid import RunPoint
 from polyrl.experiments.store import SweepStore
 
@@ -26,6 +32,47 @@ class SweepSummary:
     completed: int
     failed: int
     skipped: int  # already completed before this invocation, or failed and not retried
+
+
+@dataclass(frozen=True)
+class Execution:
+    """Where and how the runs of a grid execute.
+
+    Attributes:
+        backend: ``local`` (a pool of processes on this machine) or ``ray``.
+        workers: runs at a time on the local backend (None: the number of cores).
+        threads: CPU threads per run (BLAS, XLA).
+        address: the Ray cluster to join (None: start a local Ray).
+        retry_failed: rerun the runs that failed before.
+        progress: draw the sweep's progress on stderr.
+    """
+
+    backend: str = "local"
+    workers: int | None = None
+    threads: int = 1
+    address: str | None = None
+    retry_failed: bool = False
+    progress: bool = True
+
+    def __post_init__(self) -> None:
+        require_choice("backend", self.backend, BACKENDS)
+        if self.workers is not None:
+            require_int_at_least("workers", self.workers, 1)
+        require_int_at_least("threads", self.threads, 1)
+
+
+def run_grid(out: Path, runs: list[RunPoint], source: Path, execution: Execution) -> SweepSummary:
+    """Run ``runs`` (expanded from the sweep or suite file ``source``) in the sweep
+    directory ``out`` as ``execution`` says, skipping what is done."""
+    store = SweepStore(out)
+    backend = make_backend(
+        execution.backend, store.path, workers=execution.workers, address=execution.address,
+        threads=execution.threads,
+    )  # fmt: skip
+    return run_sweep(
+        store, runs, source, backend, retry_failed=execution.retry_failed,
+        progress=execution.progress,
+    )  # fmt: skip
 
 
 def runs_to_do(store: SweepStore, retry_failed: bool) -> tuple[list[str], int]:

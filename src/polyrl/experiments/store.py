@@ -16,20 +16,21 @@ at any moment is picked up where it stood:
 
 from __future__ import annotations
 
-import csv
 import fcntl
 import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from polyrl import atomic
 from polyrl.experiments.grid import RunPoint
+from polyrl.settings import TrainConfig
+from polyrl.settings.explore_config import ExploreConfig
 from polyrl.training.run_dir import RunDirectory
 from polyrl.training.run_lock import LOCK
 
 MANIFEST = "manifest.json"
+EXPLORE = "explore"  # a manifest entry's kind: a coverage run, one strategy alone
 RUN_STATES = ("pending", "running", "interrupted", "completed", "failed")
 
 
@@ -68,6 +69,8 @@ class SweepStore:
         entries = manifest.setdefault("runs", {})
         for run in runs:
             entry = {"point": run.point, "config": run.config.to_dict()}
+            if isinstance(run.config, ExploreConfig):  # a study's coverage run
+                entry["kind"] = EXPLORE
             old = entries.get(run.name)
             if old is not None and old["config"] != entry["config"]:
                 raise ValueError(
@@ -82,8 +85,20 @@ class SweepStore:
         return list(self.manifest().get("runs", {}))
 
     def config_of(self, name: str) -> dict[str, Any]:
+        """Run ``name``'s config as the manifest holds it (``to_dict()``)."""
+        return self._entry(name)["config"]
+
+    def config(self, name: str) -> TrainConfig | ExploreConfig:
+        """Run ``name``'s config, rebuilt and validated: a training run's, or a study's
+        coverage run's (pure exploration)."""
+        entry = self._entry(name)
+        if entry.get("kind") == EXPLORE:
+            return ExploreConfig.from_dict(entry["config"])
+        return TrainConfig.from_dict(entry["config"])
+
+    def _entry(self, name: str) -> dict[str, Any]:
         try:
-            return self.manifest()["runs"][name]["config"]
+            return self.manifest()["runs"][name]
         except KeyError:
             raise ValueError(f"no run {name!r} in {self.path / MANIFEST}") from None
 
@@ -108,7 +123,7 @@ class SweepStore:
             name=name,
             state=kind,
             env_step=status.get("env_step"),
-            last_eval=_last_eval(run_dir),
+            last_eval=status.get("last_eval"),  # published by the run: no metrics read
             error=status.get("error"),
         )
 
@@ -128,18 +143,3 @@ class SweepStore:
             fcntl.flock(f, fcntl.LOCK_UN)
         return False
 
-
-def _last_eval(run_dir: RunDirectory) -> float | None:
-    """The last evaluation return written to metrics.csv, if any."""
-    try:
-        text = run_dir.file("metrics.csv").read_text(encoding="utf-8")
-    except FileNotFoundError:
-        return None
-    last = None
-    for row in csv.DictReader(text.splitlines()):
-        value = row.get("eval_return", "")
-        if value not in ("", "nan"):
-            x = float(value)
-            if math.isfinite(x):
-                last = x
-    return last

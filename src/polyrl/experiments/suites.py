@@ -45,7 +45,7 @@ from typing import Any
 from polyrl.checks import require_int_at_least, unknown_name_message
 from polyrl.experiments.grid import RunPoint, expand
 from polyrl.experiments.sweep_file import parse_sweep
-from polyrl.training.config import read_toml
+from polyrl.settings.toml_file import read_toml
 
 SUITE_DIR = Path(__file__).with_name("suite_files")
 # Settings files a budget may include: [base] values that several suites share.

@@ -32,16 +32,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from polyrl.agents import learner_names
 from polyrl.checks import unknown_name_message
-from polyrl.training.config import (
-    LOOP_FIELDS,
-    agent_fields,
-    explorer_params,
-    read_toml,
-    split_sections,
-)
-from polyrl.training.presets import PRESETS
+from polyrl.settings import LOOP_FIELDS, PRESETS, split_sections
+from polyrl.settings.schema import all_agent_fields, all_explorer_params
+from polyrl.settings.toml_file import read_toml
 
 TOP_KEYS = ("preset", "base", "grid")
 DEFAULT_PRESET = "fast"
@@ -87,10 +81,8 @@ def parse_sweep(data: dict[str, Any], path: Path, where: str) -> SweepSpec:
 
 def valid_axis_names() -> list[str]:
     """Every name an axis may have."""
-    agents = sorted({f"agent.{f}" for a in learner_names() for f in agent_fields(a)})
-    from polyrl.explore import explorer_names
-
-    params = sorted({f"explorer.{p}" for e in explorer_names() for p in explorer_params(e)})
+    agents = [f"agent.{f}" for f in all_agent_fields()]
+    params = [f"explorer.{p}" for p in all_explorer_params()]
     return [*LOOP_FIELDS, *agents, *params, "env_kwargs.KEY"]
 
 

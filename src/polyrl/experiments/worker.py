@@ -18,7 +18,7 @@ import signal
 import sys
 
 from polyrl.experiments.store import SweepStore
-from polyrl.training.run_dir import CONFIG, RunDirectory
+from polyrl.training.run_dir import RunDirectory
 from polyrl.training.run_lock import RunLock
 
 EXIT_COMPLETED, EXIT_FAILED, EXIT_BUSY, EXIT_INTERRUPTED = 0, 1, 3, 4
@@ -47,21 +47,9 @@ def run_one(sweep_dir: str, name: str) -> int:
     run_dir = RunDirectory(path)
     try:
         # Imported here: the training stack (JAX) loads only in the process that trains.
-        from polyrl.training.config import TrainConfig
-        from polyrl.training.external_learners import is_external
-        from polyrl.training.launch import resume_run
+        from polyrl.launch import run_sweep_point
 
-        config = TrainConfig.from_dict(store.config_of(name))
-        # An SB3 run keeps no checkpoint: it starts over.
-        if (path / CONFIG).exists() and not is_external(config.loop.agent):
-            resume_run(path, progress=False)
-        else:
-            # The one import from above this layer: the Python API runs polyrl's
-            # learners and SB3's alike (SB3's live in polyrl.integrations).
-            from polyrl.api import train_config
-
-            # Only this run's own status (a failure before it wrote its config) is there.
-            train_config(config, path, force=True, progress=False)
+        run_sweep_point(store.config(name), path)
         return EXIT_COMPLETED
     except KeyboardInterrupt:  # the run wrote its status (polyrl.training.interruption)
         return EXIT_INTERRUPTED

@@ -184,11 +184,31 @@ def make_explorer(
 ) -> Explorer:
     """Build the strategy ``name`` for B = ``batch_size`` envs; ``params`` are its own."""
     checked = make_params(name, **params)
+    return build_explorer(
+        name, checked, low=low, high=high, dim=dim, batch_size=batch_size, seed=seed
+    )
+
+
+def build_explorer(
+    name: str,
+    params: StrategyParams,
+    *,
+    low: np.ndarray | float,
+    high: np.ndarray | float,
+    dim: int,
+    batch_size: int = 1,
+    seed: int | np.random.Generator | None = None,
+) -> Explorer:
+    """Build the strategy ``name`` from its validated ``params`` (``make_params``; a run's
+    ``TrainConfig.explorer``) for B = ``batch_size`` envs in the box [low, high]^dim."""
+    registered = _registered(name)
+    if not isinstance(params, registered.params):
+        raise TypeError(
+            f"explorer {name!r} takes {registered.params.__name__}, got {type(params).__name__}"
+        )
     lo = np.broadcast_to(np.asarray(low, dtype=np.float64), (dim,)).copy()
     hi = np.broadcast_to(np.asarray(high, dtype=np.float64), (dim,)).copy()
-    return _registered(name).factory(
-        low=lo, high=hi, batch_size=batch_size, seed=seed, params=checked
-    )
+    return registered.factory(low=lo, high=hi, batch_size=batch_size, seed=seed, params=params)
 
 
 def _registered(name: str) -> Registered:

@@ -26,7 +26,7 @@ import gymnasium
 import numpy as np
 
 from polyrl.checks import require_int_at_least
-from polyrl.training.environment import check_env
+from polyrl.envs.making import check_env
 
 # Where ``polyrl evaluate`` writes its result, in the run directory.
 EVALUATION_FILE = "evaluation.json"

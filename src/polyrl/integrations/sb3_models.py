@@ -19,10 +19,13 @@ from stable_baselines3 import DDPG, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 
 from polyrl.explore import Explorer
-from polyrl.integrations import SB3_AGENTS, SB3_MODEL
+from polyrl.integrations import SB3_MODEL
+from polyrl.integrations.sb3_learners import SB3_LEARNERS
 from polyrl.training.run_dir import RunDirectory
 
-AGENTS: dict[str, type[BaseAlgorithm]] = dict(zip(SB3_AGENTS, (DDPG, TD3, SAC, TRPO), strict=True))
+AGENTS: dict[str, type[BaseAlgorithm]] = dict(
+    zip(SB3_LEARNERS, (DDPG, TD3, SAC, TRPO), strict=True)
+)
 
 
 class RandomStart:

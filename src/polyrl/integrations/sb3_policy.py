@@ -16,8 +16,9 @@ import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 
 from polyrl.checks import require_choice
-from polyrl.integrations import SB3_AGENTS, SB3_MODEL
-from polyrl.integrations.sb3_baselines import AGENTS
+from polyrl.integrations import SB3_MODEL
+from polyrl.integrations.sb3_learners import SB3_LEARNERS
+from polyrl.integrations.sb3_models import AGENTS
 from polyrl.training.run_dir import RunDirectory
 
 
@@ -104,7 +105,7 @@ def load_sb3_policy(run_dir: str | os.PathLike) -> SB3Policy:
     """
     run = RunDirectory(run_dir)
     loop = run.read_config().get("loop", {})
-    agent = require_choice("SB3 agent of the run", str(loop.get("agent")), SB3_AGENTS)
+    agent = require_choice("SB3 agent of the run", str(loop.get("agent")), SB3_LEARNERS)
     path = run.file(SB3_MODEL)
     if not path.is_file():
         raise ValueError(

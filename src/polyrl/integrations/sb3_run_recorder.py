@@ -20,7 +20,9 @@ from tqdm import tqdm
 
 from polyrl.explore import Explorer, end_episodes
 from polyrl.integrations.sb3_models import update_counts
+from polyrl.settings import LoopConfig
 from polyrl.training.evaluation import Evaluator
+from polyrl.training.interruption import StopRequest
 from polyrl.training.run_dir import PHASES, RunDirectory
 
 
@@ -36,11 +38,13 @@ class RunRecorder(BaseCallback):
         run_dir: the run directory.
         evaluator: polyrl's evaluation envs.
         eval_rng: the run's ``eval_env`` stream.
-        steps: the run's budget; the end of training is evaluated and logged.
-        eval_every, log_every: env steps between evaluations and between rows.
+        loop: the run's loop settings: its budget (the end of training is evaluated and
+            logged), ``eval_every`` and ``log_every``.
         random_steps: the first steps of uniform (or warm-up) actions, phase ``random``.
         warmup: SAC's warm-up strategy, told where episodes end; None otherwise.
         bar: the progress bar.
+        stop: set by SIGINT or SIGTERM (``polyrl.training.lifecycle``): SB3's loop stops
+            at the next step.
     """
 
     def __init__(
@@ -48,26 +52,25 @@ class RunRecorder(BaseCallback):
         run_dir: RunDirectory,
         evaluator: Evaluator,
         eval_rng: np.random.Generator,
-        *,
-        steps: int,
-        eval_every: int,
-        log_every: int,
+        loop: LoopConfig,
         random_steps: int,
         warmup: Explorer | None,
         bar: tqdm,
+        stop: StopRequest,
     ) -> None:
         super().__init__()
         self.bar = bar
         self.run_dir = run_dir
         self.evaluator = evaluator
         self.eval_rng = eval_rng
-        self.steps = steps
-        self.eval_every, self.log_every = eval_every, log_every
+        self.stop = stop
+        self.steps = loop.steps
+        self.eval_every, self.log_every = loop.eval_every, loop.log_every
         self.random_steps = random_steps
         self.warmup = warmup
         self.episodes = 0
         self.returns: list[float] = []
-        self.next_eval, self.next_log = eval_every, log_every
+        self.next_eval, self.next_log = self.eval_every, self.log_every
         self.last_eval: float | None = None
         self.first_actor_update: int | None = None
         self.started = time.perf_counter()
@@ -84,6 +87,8 @@ class RunRecorder(BaseCallback):
             self.first_actor_update = self.num_timesteps
 
     def _on_step(self) -> bool:
+        if self.stop.requested:
+            return False  # an SB3 run keeps no checkpoint: it stops here, interrupted
         self.bar.update(self.num_timesteps - self.bar.n)
         dones = np.asarray(self.locals["dones"], dtype=bool)
         if self.warmup is not None and dones.any():
@@ -111,6 +116,8 @@ class RunRecorder(BaseCallback):
         # As a JAX run's last evaluation, after the last block's updates (SB3 trains after
         # the callback's last step). TRPO collects whole rollouts, so it may end past the
         # budget.
+        if self.stop.requested:
+            return
         self._evaluate()
         self._log_row(True)
 
@@ -156,7 +163,9 @@ class RunRecorder(BaseCallback):
             }
         )
         self.returns = []
-        self.run_dir.write_status("running", env_step=step, **self.accounting())
+        self.run_dir.write_status(
+            "running", env_step=step, last_eval=self.last_eval, **self.accounting()
+        )
         self._interval, self._excluded = (step, time.perf_counter()), 0.0
 
 

@@ -1,7 +1,7 @@
 """A resolved polyrl config as the arguments of a Stable-Baselines3 run.
 
 An SB3 run takes everything SB3 has a name for from the same ``TrainConfig`` a JAX run of
-its twin learner would use (``polyrl.training.external_learners``):
+its twin learner would use (``polyrl.integrations.sb3_learners``):
 
     batch_size, gamma, tau            the same names
     actor_lr = critic_lr               learning_rate (SB3 has one rate; unequal rates are
@@ -20,15 +20,16 @@ its twin learner would use (``polyrl.training.external_learners``):
 TRPO takes gamma, hidden_sizes, critic_lr (its value function's rate) and batch_size.
 Evaluation (eval_every, eval_episodes, eval_max_steps) and logging (log_every) are
 polyrl's own, as in a JAX run. What is left over is listed by
-``external_learners.not_applied``.
+``sb3_learners.not_applied``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from polyrl.training.config import TrainConfig
+from polyrl.settings import TrainConfig
 
 
 @dataclass(frozen=True)
@@ -49,7 +50,7 @@ class SB3Arguments:
 
 def sb3_arguments(config: TrainConfig) -> SB3Arguments:
     """The SB3 arguments of ``config``, whose agent is an ``sb3-*`` one (its config
-    refused already what SB3 cannot take: ``external_learners.check_resolved``)."""
+    refused already what SB3 cannot take: ``sb3_learners``)."""
     loop, learner = config.loop, config.agent
     agent = loop.agent
     kwargs: dict[str, Any] = {
@@ -80,4 +81,4 @@ def sb3_arguments(config: TrainConfig) -> SB3Arguments:
         kwargs["target_entropy"] = "auto" if entropy is None else entropy
         if loop.explorer == "none":
             return SB3Arguments(kwargs, None, {})
-    return SB3Arguments(kwargs, loop.explorer, dict(config.explorer))
+    return SB3Arguments(kwargs, loop.explorer, dataclasses.asdict(config.explorer))

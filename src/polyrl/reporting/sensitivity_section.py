@@ -283,7 +283,7 @@ def _default(run: RunRecord, setting: str) -> float | None:
     section, _, key = setting.partition(".")
     if section != "explorer":
         return None
-    from polyrl.training.config import explorer_params
+    from polyrl.settings.schema import explorer_params
 
     value = explorer_params(run.explorer).get(key)
     return float(value) if isinstance(value, int | float) else None

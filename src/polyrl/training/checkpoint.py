@@ -24,7 +24,7 @@ A checkpoint holds
 Checkpoints are taken only where the training env is between episodes, so no simulator
 state needs saving: the next episode starts from a reset seeded from a saved stream.
 
-How a run calls it (``polyrl.training.launch``): it saves the run's and the loop's state with
+How a run calls it (``polyrl.training.jax_run``): it saves the run's and the loop's state with
 their buffers packed (``polyrl.training.session.checkpoint_contents``), and resumes by
 building the run's fresh state first and passing it, packed the same way, as the
 template; the strategies of that fresh state then hold the saved state.

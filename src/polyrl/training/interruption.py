@@ -40,6 +40,7 @@ class RunInterrupted(KeyboardInterrupt):
         self.at_once = at_once  # a second signal: stopped wherever the run was
         self.env_step: int | None = None  # filled in by the run, with the fields below
         self.resumes_from: int | None = None
+        self.resumable = True  # False: the run keeps no checkpoint and starts over
         self.path: Path | None = None
 
     def __str__(self) -> str:
@@ -47,6 +48,8 @@ class RunInterrupted(KeyboardInterrupt):
         if self.env_step is None:
             return text
         text += f" at env step {self.env_step}"
+        if not self.resumable:
+            return text + f"; it keeps no checkpoint: train it again with --force --out {self.path}"
         if self.resumes_from == self.env_step:
             text += ", checkpointed there"
         elif self.resumes_from is not None:

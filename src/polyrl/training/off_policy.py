@@ -29,8 +29,8 @@ from typing import ClassVar
 import numpy as np
 
 from polyrl.agents import AgentSpec
-from polyrl.explore import Explorer
-from polyrl.training.config import TrainConfig
+from polyrl.explore import Explorer, make_params
+from polyrl.settings import TrainConfig
 from polyrl.training.rollout import TransitionBlock, make_strategy
 from polyrl.training.run_state import CountedBuffer
 from polyrl.training.seeding import Streams
@@ -68,7 +68,7 @@ def init(config: TrainConfig, spec: AgentSpec, streams: Streams) -> OffPolicySta
         explorer=explorer,
         replay=CountedBuffer.empty(loop.buffer_size, spec.obs_dim, spec.action_dim),
         block=TransitionBlock(loop.train_every, spec.obs_dim, spec.action_dim),
-        random_actions=make_strategy("uniform", {}, spec, streams.generator("random_actions")),
+        random_actions=make_strategy("uniform", make_params("uniform"), spec, streams.generator("random_actions")),
     )
 
 

@@ -35,8 +35,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from polyrl.agents import AgentSpec
-from polyrl.explore import Explorer
-from polyrl.training.config import TrainConfig
+from polyrl.explore import Explorer, make_params
+from polyrl.settings import TrainConfig
 from polyrl.training.environment import agent_spec
 from polyrl.training.rollout import TransitionBlock, make_strategy
 from polyrl.training.run_state import CountedBuffer
@@ -80,7 +80,7 @@ class PolyRLDDPGState:
 def init(config: TrainConfig, spec: AgentSpec, streams: Streams) -> PolyRLDDPGState:
     """A fresh state: the chain and the policy-phase noise on their streams, empty buffers."""
     loop = config.loop
-    noise = {"sigma": loop.policy_noise}
+    noise = make_params("gaussian", sigma=loop.policy_noise)
     obs_dim, action_dim = spec.obs_dim, spec.action_dim
     return PolyRLDDPGState(
         chain=make_strategy(loop.explorer, config.explorer, spec, streams.generator("explorer")),

@@ -27,7 +27,8 @@ import numpy as np
 
 from polyrl.agents import AgentSpec, Batch
 from polyrl.envs import position_xy
-from polyrl.explore import Explorer, end_episodes, make_explorer
+from polyrl.explore import Explorer, build_explorer, end_episodes
+from polyrl.explore.params import StrategyParams
 from polyrl.training.divergence import check_action
 from polyrl.training.environment import flat_obs
 from polyrl.training.seeding import next_reset_seed
@@ -222,17 +223,18 @@ class EnvRunner:
 
 
 def make_strategy(
-    name: str, params: dict[str, Any], spec: AgentSpec, rng: np.random.Generator
+    name: str, params: StrategyParams, spec: AgentSpec, rng: np.random.Generator
 ) -> Explorer:
-    """Strategy ``name`` with ``params`` for one env in the task's action box, started."""
-    strategy = make_explorer(
+    """Strategy ``name`` with its validated ``params`` for one env in the task's action
+    box, started."""
+    strategy = build_explorer(
         name,
+        params,
         low=np.asarray(spec.action_low),
         high=np.asarray(spec.action_high),
         dim=spec.action_dim,
         batch_size=1,
         seed=rng,
-        **params,
     )
     strategy.reset()
     return strategy

@@ -40,7 +40,7 @@ from polyrl.agents.policy_file import RUN_POLICIES, save_policy
 from polyrl.training import checkpoint
 from polyrl.training.accounting import accounting, count_updates
 from polyrl.training.compile_clock import compile_seconds
-from polyrl.training.config import TrainConfig
+from polyrl.settings import TrainConfig
 from polyrl.training.divergence import check_metrics
 from polyrl.training.evaluation import Evaluator
 from polyrl.training.interruption import StopRequest
@@ -106,10 +106,9 @@ class TrainingSession:
         progress: whether to draw a progress bar (on stderr).
         callback: called at each evaluation and checkpoint; returning False stops the
             run at the next step (``stop_reason`` then says why).
-
-    ``stop_request`` is set by SIGINT or SIGTERM (``polyrl.training.interruption``): the
-    session checkpoints at the next checkpointable point if it comes soon, and the loop
-    stops.
+        stop_request: set by SIGINT or SIGTERM (``polyrl.training.lifecycle``): the
+            session checkpoints at the next checkpointable point if it comes soon, and the
+            loop stops.
     """
 
     def __init__(
@@ -123,11 +122,12 @@ class TrainingSession:
         evaluator: Evaluator,
         progress: bool = True,
         callback: Callback | None = None,
+        stop_request: StopRequest | None = None,
     ) -> None:
         self.loop = config.loop
         self.callback = callback
         self.stop_reason: str | None = None
-        self.stop_request = StopRequest()
+        self.stop_request = stop_request or StopRequest()
         self.run_dir = run_dir
         self.run = run
         self.loop_state = loop_state
@@ -247,7 +247,9 @@ class TrainingSession:
         contents = checkpoint_contents(run, self.loop_state)
         checkpoint.save(self.run_dir.file(CHECKPOINT), self._config_dict, contents)
         self.run_dir.flush()
-        self.run_dir.write_status("running", env_step=run.env_step, **self.accounting())
+        self.run_dir.write_status(
+            "running", env_step=run.env_step, last_eval=run.last_eval, **self.accounting()
+        )
         self._tell(RunEvent("checkpoint", run.env_step, None, run.last_eval))
 
     def accounting(self) -> dict[str, int | None]:

@@ -17,7 +17,7 @@ import warnings
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from polyrl.training.config import LoopConfig
+    from polyrl.settings import LoopConfig
 
 
 class UntrainedRunWarning(UserWarning):

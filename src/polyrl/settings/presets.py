@@ -1,7 +1,7 @@
 """Named configurations: ``paper`` (the PolyRL paper: its numbers and its chain's rules),
 ``polyrl`` (the paper with polyrl's two corrections to the chain) and ``fast``.
 
-A preset is data, not a code path: three sections of values (see ``polyrl.training.config``)
+A preset is data, not a code path: three sections of values (see ``polyrl.settings``)
 that a TOML file and the command line override. Its agent values apply to whichever
 learner the run uses, where that one has the field; its explorer values are given per
 strategy name.

@@ -1,0 +1,70 @@
+"""A study: a suite's training runs and, where the suite asks for them, its coverage runs
+(each strategy alone, ``[coverage]``), all executed as one sweep so that every core works
+on whichever comes next; then the command lines a report gives beside each run.
+
+A coverage run is one strategy with the parameters of the suite's runs of it, driven alone
+for the ``[coverage]`` steps on one of seeds 0 .. seeds-1 (the streams ``polyrl explore
+--seed k`` uses), written as a run directory of its own (``polyrl.training.exploration_run``)
+beside the training runs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import shlex
+from pathlib import Path
+
+from polyrl.experiments.grid import RunPoint, run_name
+from polyrl.experiments.runner import Execution, SweepSummary, run_grid
+from polyrl.experiments.suites import SuiteRuns
+from polyrl.settings.explore_config import ExploreConfig
+from polyrl.settings.schema import explorer_params
+
+# Strategies that have no walk of their own to measure: a warm-up is another strategy's
+# walk, gSDE lives inside SAC's policy, none does nothing.
+NOT_MEASURED = ("warmup", "gsde", "none")
+COVERAGE_PREFIX = "coverage"
+
+
+def coverage_points(suite: SuiteRuns) -> list[RunPoint]:
+    """The coverage runs of ``suite``: each distinct (task, strategy, parameters) of its
+    training runs, on each coverage seed; none where it has no ``[coverage]`` table."""
+    if suite.coverage_steps <= 0:
+        return []
+    points: dict[str, RunPoint] = {}
+    for run in suite.runs:
+        loop = run.config.loop
+        if loop.explorer in NOT_MEASURED:
+            continue
+        params = dataclasses.asdict(run.config.explorer)
+        defaults = explorer_params(loop.explorer)
+        point = {"env": loop.env, "explorer": loop.explorer}
+        point |= {f"explorer.{k}": v for k, v in params.items() if v != defaults[k]}
+        for seed in range(suite.coverage_seeds):
+            config = ExploreConfig(
+                env=loop.env, explorer=loop.explorer, params=run.config.explorer,
+                steps=suite.coverage_steps, seed=seed, env_kwargs=dict(loop.env_kwargs),
+            )  # fmt: skip
+            name = f"{COVERAGE_PREFIX}__{run_name({**point, 'seed': seed})}"
+            points.setdefault(name, RunPoint(name, {**point, "seed": seed}, config))
+    return list(points.values())
+
+
+def run_study(suite: SuiteRuns, out: Path, execution: Execution) -> SweepSummary:
+    """Train ``suite``'s runs and take its coverage runs in the study directory ``out``;
+    rerunning skips what is done and resumes what was interrupted."""
+    return run_grid(out, [*suite.runs, *coverage_points(suite)], suite.path, execution)
+
+
+def study_command(suite: SuiteRuns, steps: int | None) -> list[str]:
+    """The command line of the study of ``suite`` (without --only and --out)."""
+    command = ["polyrl", "benchmark", suite.name, "--budget", suite.budget]
+    return [*command, "--seeds", str(suite.seeds), *(["--steps", str(steps)] if steps else [])]
+
+
+def reproduce_commands(suite: SuiteRuns, steps: int | None) -> dict[str, str]:
+    """Run name -> the command that trains that run of the study again, into a study
+    folder of its own (the same seed on the same machine gives the same run)."""
+    out = f"reproduce/{suite.name}-{suite.budget}"
+    command = study_command(suite, steps)
+    return {r.name: shlex.join([*command, "--only", r.name, "--out", out]) for r in suite.runs}

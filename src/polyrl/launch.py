@@ -1,0 +1,138 @@
+"""Starting and resuming any run, polyrl's learners or another library's: the one entry.
+
+``start_run`` trains a resolved config into a new run directory, ``resume_run`` continues
+one from its last checkpoint, and ``run_sweep_point`` does what a sweep's run needs
+(resume it where it can, else start it over; a coverage run's pure exploration). The API, the sweep worker and the benchmark
+start every run here. Each holds the run directory's lock for the whole run
+(``polyrl.training.run_lock``), so a second process is refused, naming the first; then
+the run's family (``TrainConfig.family``, chosen by ``polyrl.settings.choice``) trains
+it: polyrl's JAX learners (``polyrl.training.jax_run``) or Stable-Baselines3's
+(``polyrl.integrations.sb3_baselines``, imported only for its runs, so that JAX runs never
+load torch). Both write the same run directory through the same lifecycle
+(``polyrl.training.lifecycle``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from polyrl.integrations.sb3_learners import SB3
+from polyrl.settings import TrainConfig
+from polyrl.settings.explore_config import ExploreConfig
+from polyrl.settings.learners import JAX
+from polyrl.training.exploration_run import run_exploration
+from polyrl.training.lifecycle import RunResult
+from polyrl.training.run_dir import CONFIG, RunDirectory
+from polyrl.training.run_lock import held
+
+
+def _start_jax(config: TrainConfig, run_dir: RunDirectory, **kwargs: Any) -> RunResult:
+    from polyrl.training import jax_run  # imported when used: it imports JAX
+
+    return jax_run.start(config, run_dir, **kwargs)
+
+
+def _resume_jax(config: TrainConfig, run_dir: RunDirectory, **kwargs: Any) -> RunResult:
+    from polyrl.training import jax_run
+
+    return jax_run.resume(config, run_dir, **kwargs)
+
+
+def _start_sb3(config: TrainConfig, run_dir: RunDirectory, **kwargs: Any) -> RunResult:
+    if kwargs.pop("callback", None) is not None:
+        agent = config.loop.agent
+        raise ValueError(f"{agent} runs Stable-Baselines3's own loop and takes no callback")
+    from polyrl.integrations.sb3_baselines import train_sb3  # torch, for these runs only
+
+    return train_sb3(config, run_dir, **kwargs)
+
+
+@dataclass(frozen=True)
+class Family:
+    """How the runs of one family of learners start, and resume (None: they keep no
+    checkpoint and start over)."""
+
+    start: Callable[..., RunResult]
+    resume: Callable[..., RunResult] | None
+
+
+FAMILIES: dict[str, Family] = {JAX: Family(_start_jax, _resume_jax), SB3: Family(_start_sb3, None)}
+
+
+def start_run(
+    config: TrainConfig,
+    out: str | Path,
+    *,
+    force: bool = False,
+    progress: bool = True,
+    callback: Any = None,
+) -> RunResult:
+    """Train ``config`` into the new run directory ``out``.
+
+    Refused (ValueError, nothing written) where ``out`` already holds a run, unless
+    ``force``, which removes that run's files first; and (``RunBusyError``) where another
+    process is training in ``out``. ``callback`` (polyrl's learners only) is told of every
+    evaluation and checkpoint (``polyrl.training.session.RunEvent``); returning False
+    stops the run cleanly: status completed, with ``stopped`` saying why, and resumable.
+    """
+    run_dir = RunDirectory(out)
+    with held(run_dir.path, "--out"):  # a live run is refused before its files are read
+        if run_dir.holds_run_files() and not force:
+            raise ValueError(_occupied(run_dir))
+        family = FAMILIES[config.family]
+        return family.start(config, run_dir, force=force, progress=progress, callback=callback)
+
+
+def resume_run(out: str | Path, *, progress: bool = True, callback: Any = None) -> RunResult:
+    """Continue the run in ``out`` from its last checkpoint (from the start if it has none).
+
+    Refused (ValueError, nothing written) where ``out`` is not a run directory, its config
+    is invalid, its family keeps no checkpoint, or its checkpoint is corrupt or belongs to
+    another config; and (``RunBusyError``) where another process is training it.
+    """
+    run_dir = RunDirectory(out)
+    if not run_dir.path.is_dir():
+        raise ValueError(f"--resume {str(run_dir.path)!r}: no such run directory")
+    with held(run_dir.path, "--resume"):
+        config_dict = run_dir.read_config()
+        config = TrainConfig.from_dict(config_dict)
+        resume = FAMILIES[config.family].resume
+        if resume is None:
+            raise ValueError(
+                f"--resume {str(run_dir.path)!r} is a {config.family} run "
+                f"({config.loop.agent}), which keeps no checkpoint and does not resume: "
+                "train it again with --force"
+            )
+        if config.to_dict() != config_dict:
+            raise ValueError(f"{run_dir.file(CONFIG)} does not hold a resolved config")
+        return resume(config, run_dir, progress=progress, callback=callback)
+
+
+def run_sweep_point(config: TrainConfig | ExploreConfig, out: str | Path) -> Any:
+    """A sweep's run, whose lock the caller holds: resumed where it began and its family
+    resumes, else trained from the start (over whatever a failed start left); a
+    pure-exploration run (a study's coverage run) is taken whole."""
+    if isinstance(config, ExploreConfig):
+        return run_exploration(config, RunDirectory(out), force=True, progress=False)
+    if (Path(out) / CONFIG).exists() and FAMILIES[config.family].resume is not None:
+        return resume_run(out, progress=False)
+    return start_run(config, out, force=True, progress=False)
+
+
+def _occupied(run_dir: RunDirectory) -> str:
+    """Why ``run_dir``, which holds a run not live (this process holds its lock), is
+    refused as a new run's directory."""
+    status = run_dir.status() or {}
+    if status.get("state") == "completed":
+        return (
+            f"--out {str(run_dir.path)!r} holds a completed run; choose another "
+            "directory or pass --force to overwrite it"
+        )
+    state = status.get("state", "no status").replace("running", "its process died")
+    return (
+        f"--out {str(run_dir.path)!r} holds an unfinished run ({state}); continue it "
+        f"with --resume {str(run_dir.path)!r}, or pass --force to start it over"
+    )

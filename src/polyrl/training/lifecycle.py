@@ -1,0 +1,85 @@
+"""How every run lives and ends, whichever library trains it: status.json says running,
+then completed, interrupted (SIGINT or SIGTERM) or failed, with the error and traceback.
+
+    lifecycle = RunLifecycle(run_dir)
+    with lifecycle.running(env_step=lambda: n, resumes_from=lambda: last_checkpoint):
+        ...train, stopping at a safe point once lifecycle.stop.requested...
+    lifecycle.completed(env_step=n, last_eval=r, **accounting)
+
+The caller holds the run directory's lock (``polyrl.training.run_lock``) around all of it.
+Signals reach ``lifecycle.stop`` for the whole ``with`` block
+(``polyrl.training.interruption``); a loop that stops for one raises ``RunInterrupted``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from polyrl.training.divergence import DivergedError
+from polyrl.training.interruption import RunInterrupted, StopRequest, stop_on_signals
+from polyrl.training.run_dir import RunDirectory
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """How a run ended.
+
+    Attributes:
+        path: its run directory.
+        env_step: env steps it took.
+        last_eval: its last mean evaluation return (None where it never evaluated).
+        sps: env steps per second over its last interval (None where not measured).
+    """
+
+    path: Path
+    env_step: int
+    last_eval: float | None
+    sps: float | None
+
+
+class RunLifecycle:
+    """The status of one run directory across one process's work on it."""
+
+    def __init__(self, run_dir: RunDirectory) -> None:
+        self.run_dir = run_dir
+        self.stop = StopRequest()
+
+    @contextlib.contextmanager
+    def running(
+        self, env_step: Callable[[], int], resumes_from: Callable[[], int | None] | None
+    ) -> Iterator[StopRequest]:
+        """Status running for the block, signals to ``self.stop``; how the block ends is
+        written: interrupted (``resumes_from()`` names the checkpoint a resume starts
+        from; None: the run keeps none and starts over), failed (a divergence saying
+        where), or left for ``completed``."""
+        self.run_dir.write_status("running", env_step=env_step())
+        try:
+            with stop_on_signals(self.stop):
+                yield self.stop
+        except RunInterrupted as err:
+            err.env_step, err.path = env_step(), self.run_dir.path
+            err.resumable = resumes_from is not None
+            err.resumes_from = None if err.at_once or resumes_from is None else resumes_from()
+            self.run_dir.write_status(
+                "interrupted", env_step=err.env_step, signal=err.signal_name, error=str(err)
+            )
+            raise
+        except DivergedError as err:
+            self.run_dir.write_failure(err, env_step=env_step(), diverged_at=err.env_step)
+            raise
+        except BaseException as err:
+            self.run_dir.write_failure(err, env_step=env_step())
+            raise
+
+    def interrupted_unless_done(self, env_step: int, budget: int) -> None:
+        """Raise ``RunInterrupted`` where a signal stopped the run before its budget."""
+        if self.stop.requested and env_step < budget:
+            raise RunInterrupted(self.stop.signal_name or "SIGINT")
+
+    def completed(self, **status: Any) -> None:
+        """Status completed, with what the run reports of itself."""
+        self.run_dir.write_status("completed", **status)
