@@ -21,18 +21,15 @@ from pathlib import Path
 import numpy as np
 
 from polyrl import atomic
-from polyrl.reporting import figures
-from polyrl.reporting.accounting_section import accounting_table
 from polyrl.reporting.document import Document
-from polyrl.reporting.exploration_section import exploration_figures
-from polyrl.reporting.methods import group_by_method, is_polyrl
-from polyrl.reporting.outputs import save, write_csv
+from polyrl.reporting.methods import group_by_method
+from polyrl.reporting.outputs import write_csv
 from polyrl.reporting.paper_benchmarks import PAPER_MAX_RETURNS, paper_task
-from polyrl.reporting.run_identity import conflict_message, distinct_runs
+from polyrl.reporting.run_identity import DistinctRuns, conflict_message, distinct_runs
 from polyrl.reporting.run_records import RunRecord, load_runs
 from polyrl.reporting.sensitivity_section import sensitivity_section, strategy_coverage
-from polyrl.reporting.statistics import aggregate, mean_band, probability_of_improvement
 from polyrl.reporting.suite_aggregate import suite_aggregate_section
+from polyrl.reporting.task_section import task_section
 
 
 @dataclass(frozen=True)
@@ -107,7 +104,7 @@ def build_report(
             "are counted, see Conflicting runs below."
         )
     for task in sorted(by_task):
-        _task_section(doc, task, by_task[task], out)
+        task_section(doc, task, by_task[task], out)
     coverage, units = (
         strategy_coverage(by_task, coverage_steps, coverage_seeds, workers)
         if coverage_steps > 0
@@ -120,6 +117,26 @@ def build_report(
     against_best = suite_aggregate_section(doc, by_task, out)
     _paper_section(doc, by_task, out)
     _runs_table(doc, by_task, out, reproduce)
+    _set_aside_runs(doc, skipped, distinct)
+    atomic.write_text(out / "report.md", doc.markdown(out))
+    atomic.write_text(out / "report.html", doc.html())
+    return BuiltReport(
+        html=out / "report.html",
+        markdown=out / "report.md",
+        skipped=skipped,
+        duplicates=distinct.duplicates,
+        conflicts=distinct.conflicts,
+        against_best_baseline=against_best,
+    )
+
+
+# --- the closing sections ---------------------------------------------------------------------
+
+
+def _set_aside_runs(doc: Document, skipped: list[tuple[Path, str]], distinct: DistinctRuns) -> None:
+    """The closing sections: the runs skipped, the copies dropped and the runs of one
+    config and seed that disagree; each says "None" when it lists nothing, so that a
+    reader sees the check was made."""
     doc.heading("Skipped runs")
     if skipped:
         doc.bullets([f"{p}: {reason}" for p, reason in skipped])
@@ -140,154 +157,6 @@ def build_report(
         doc.bullets([conflict_message(group) for group in distinct.conflicts])
     else:
         doc.paragraph("None: no config and seed gave two different results.")
-    atomic.write_text(out / "report.md", doc.markdown(out))
-    atomic.write_text(out / "report.html", doc.html())
-    return BuiltReport(
-        html=out / "report.html",
-        markdown=out / "report.md",
-        skipped=skipped,
-        duplicates=distinct.duplicates,
-        conflicts=distinct.conflicts,
-        against_best_baseline=against_best,
-    )
-
-
-# --- one task ---------------------------------------------------------------------------------
-
-
-def _task_section(doc: Document, task: str, runs: list[RunRecord], out: Path) -> None:
-    slug = task.replace("/", "_")
-    doc.heading(task)
-    methods = group_by_method(runs)
-    seeds = {label: len(rs) for label, rs in sorted(methods.items())}
-    doc.paragraph("Seeds per method: " + ", ".join(f"{k}: {v}" for k, v in seeds.items()) + ".")
-
-    # Learning curves, on the evaluation steps every seed of a method has.
-    curves, rows = {}, []
-    for label, rs in sorted(methods.items()):
-        steps = sorted(set.intersection(*(set(r.eval_steps.tolist()) for r in rs)))
-        if not steps:
-            continue
-        matrix = np.array(
-            [
-                [dict(zip(r.eval_steps.tolist(), r.eval_returns, strict=True))[s] for s in steps]
-                for r in rs
-            ]
-        )
-        mean, low, high = mean_band(matrix)
-        curves[label] = (np.array(steps), mean, low, high, len(rs))
-        rows += [
-            [label, s, m, lo, hi, len(rs)]
-            for s, m, lo, hi in zip(steps, mean, low, high, strict=True)
-        ]
-    fig = figures.learning_curves(task, curves)
-    save(fig, out / f"{slug}_curves.png")
-    write_csv(
-        out / f"{slug}_curves.csv",
-        ["method", "env_step", "mean", "ci_low", "ci_high", "seeds"],
-        rows,
-    )
-    doc.figure(
-        out / f"{slug}_curves.png",
-        f"{task}: mean evaluation return with a 95% bootstrap confidence band.",
-    )
-
-    # Final returns: IQM with CI, median, mean.
-    aggs = {label: aggregate([r.final_return for r in rs]) for label, rs in methods.items()}
-    header = ["method", "seeds", "budget (env steps)", "IQM", "IQM 95% CI", "median", "mean"]
-    table = []
-    for label, a in sorted(aggs.items()):
-        budget = min(r.budget for r in methods[label])
-        table.append(
-            [
-                label,
-                str(a.n_runs),
-                str(budget),
-                f"{a.iqm:.1f}",
-                f"[{a.iqm_low:.1f}, {a.iqm_high:.1f}]",
-                f"{a.median:.1f}",
-                f"{a.mean:.1f}",
-            ]
-        )
-    write_csv(
-        out / f"{slug}_final_returns.csv",
-        ["method", "seeds", "budget", "iqm", "iqm_ci_low", "iqm_ci_high", "median", "mean"],
-        [
-            [
-                lbl,
-                a.n_runs,
-                min(r.budget for r in methods[lbl]),
-                a.iqm,
-                a.iqm_low,
-                a.iqm_high,
-                a.median,
-                a.mean,
-            ]
-            for lbl, a in sorted(aggs.items())
-        ],
-    )
-    doc.paragraph("Final evaluation return (the last evaluation of each run):")
-    doc.table(header, table, f"{slug}_final_returns.csv")
-    accounting_table(doc, slug, methods, out)
-    _interpretation(doc, aggs)
-
-    # Probability of improvement of each PolyRL variant over each baseline.
-    polyrl = sorted(lbl for lbl in methods if is_polyrl(methods[lbl][0]))
-    baselines = sorted(lbl for lbl in methods if lbl not in polyrl)
-    poi_rows = []
-    for p in polyrl:
-        for b in baselines:
-            est, lo, hi = probability_of_improvement(
-                [r.final_return for r in methods[p]], [r.final_return for r in methods[b]]
-            )
-            poi_rows.append([p, b, est, lo, hi])
-    if poi_rows:
-        write_csv(
-            out / f"{slug}_probability_of_improvement.csv",
-            ["polyrl_method", "baseline", "p", "ci_low", "ci_high"],
-            poi_rows,
-        )
-        doc.paragraph(
-            "Probability that a run of the PolyRL method ends above a run of the "
-            "baseline (0.5: no difference), with its 95% bootstrap CI:"
-        )
-        doc.table(
-            ["PolyRL method", "baseline", "P(PolyRL > baseline)", "95% CI"],
-            [[p, b, f"{e:.2f}", f"[{lo:.2f}, {hi:.2f}]"] for p, b, e, lo, hi in poi_rows],
-            f"{slug}_probability_of_improvement.csv",
-        )
-
-    exploration_figures(doc, task, slug, methods, out)
-
-
-def _interpretation(doc: Document, aggs: dict) -> None:
-    labels = sorted(aggs)
-    notes = []
-    n_min = min(a.n_runs for a in aggs.values())
-    if n_min < 5:
-        notes.append(
-            f"With as few as {n_min} seed(s) per method, the intervals are wide and "
-            "a ranking of the methods is not supported; treat the table as a "
-            "sanity check, not a comparison."
-        )
-    for a, b in ((x, y) for i, x in enumerate(labels) for y in labels[i + 1 :]):
-        A, B = aggs[a], aggs[b]
-        if A.iqm_low <= B.iqm_high and B.iqm_low <= A.iqm_high:
-            notes.append(
-                f"The IQM intervals of {a} and {b} overlap: the data do not separate them."
-            )
-        else:
-            hi, lo = (a, b) if A.iqm > B.iqm else (b, a)
-            notes.append(
-                f"The IQM interval of {hi} lies above that of {lo}: at this budget "
-                f"and on these seeds, {hi} ends higher."
-            )
-    notes.append(
-        "The runs say nothing about budgets beyond the one stated, nor about "
-        "other tasks or hyperparameters."
-    )
-    doc.paragraph("What the data can and cannot support:")
-    doc.bullets(notes)
 
 
 def _runs_table(

@@ -1,0 +1,198 @@
+"""One task's section of a report: learning curves, final returns, accounting,
+interpretation, probability of improvement and exploration figures, in that order.
+
+Each figure and table has its numbers in a CSV beside it in ``out``, named after the
+task's slug (the task id with "/" as "_"), so that the sections of several tasks can share
+one folder.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from polyrl.reporting import figures
+from polyrl.reporting.accounting_section import accounting_table
+from polyrl.reporting.document import Document
+from polyrl.reporting.exploration_section import exploration_figures
+from polyrl.reporting.methods import group_by_method, is_polyrl
+from polyrl.reporting.outputs import save, write_csv
+from polyrl.reporting.run_records import RunRecord
+from polyrl.reporting.statistics import (
+    Aggregate,
+    aggregate,
+    mean_band,
+    probability_of_improvement,
+)
+
+
+def task_section(doc: Document, task: str, runs: list[RunRecord], out: Path) -> None:
+    """Add the section of ``task`` (every run of it in ``runs``) to ``doc``; its figures
+    and CSVs into ``out``."""
+    slug = task.replace("/", "_")
+    doc.heading(task)
+    methods = group_by_method(runs)
+    seeds = {label: len(rs) for label, rs in sorted(methods.items())}
+    doc.paragraph("Seeds per method: " + ", ".join(f"{k}: {v}" for k, v in seeds.items()) + ".")
+    _learning_curves(doc, task, slug, methods, out)
+    aggs = _final_returns(doc, slug, methods, out)
+    accounting_table(doc, slug, methods, out)
+    _interpretation(doc, aggs)
+    _probability_of_improvement(doc, slug, methods, out)
+    exploration_figures(doc, task, slug, methods, out)
+
+
+# --- learning curves --------------------------------------------------------------------------
+
+
+def _learning_curves(
+    doc: Document, task: str, slug: str, methods: dict[str, list[RunRecord]], out: Path
+) -> None:
+    """Each method's mean evaluation return with its 95% band: a figure and its CSV."""
+    curves, rows = {}, []
+    for label, rs in sorted(methods.items()):
+        steps = _shared_eval_steps(rs)
+        if not steps:
+            continue
+        mean, low, high = mean_band(_returns_at(rs, steps))
+        curves[label] = (np.array(steps), mean, low, high, len(rs))
+        rows += [
+            [label, s, m, lo, hi, len(rs)]
+            for s, m, lo, hi in zip(steps, mean, low, high, strict=True)
+        ]
+    fig = figures.learning_curves(task, curves)
+    save(fig, out / f"{slug}_curves.png")
+    write_csv(
+        out / f"{slug}_curves.csv",
+        ["method", "env_step", "mean", "ci_low", "ci_high", "seeds"],
+        rows,
+    )
+    doc.figure(
+        out / f"{slug}_curves.png",
+        f"{task}: mean evaluation return with a 95% bootstrap confidence band.",
+    )
+
+
+def _shared_eval_steps(runs: list[RunRecord]) -> list[int]:
+    """The env steps, ascending, at which every one of ``runs`` was evaluated: the band
+    over seeds needs a return of each seed at each step it draws."""
+    return sorted(set.intersection(*(set(r.eval_steps.tolist()) for r in runs)))
+
+
+def _returns_at(runs: list[RunRecord], steps: list[int]) -> np.ndarray:
+    """The evaluation returns of ``runs`` at ``steps``, shape (len(runs), len(steps))."""
+    return np.array(
+        [
+            [dict(zip(r.eval_steps.tolist(), r.eval_returns, strict=True))[s] for s in steps]
+            for r in runs
+        ]
+    )
+
+
+# --- final returns ----------------------------------------------------------------------------
+
+
+def _final_returns(
+    doc: Document, slug: str, methods: dict[str, list[RunRecord]], out: Path
+) -> dict[str, Aggregate]:
+    """The table of final returns (IQM with its 95% CI, median, mean) and its CSV.
+
+    Returns:
+        method -> the aggregate of its runs' final returns.
+    """
+    aggs = {label: aggregate([r.final_return for r in rs]) for label, rs in methods.items()}
+    table, rows = [], []
+    for label, a in sorted(aggs.items()):
+        budget = min(r.budget for r in methods[label])
+        table.append(
+            [
+                label,
+                str(a.n_runs),
+                str(budget),
+                f"{a.iqm:.1f}",
+                f"[{a.iqm_low:.1f}, {a.iqm_high:.1f}]",
+                f"{a.median:.1f}",
+                f"{a.mean:.1f}",
+            ]
+        )
+        rows.append([label, a.n_runs, budget, a.iqm, a.iqm_low, a.iqm_high, a.median, a.mean])
+    write_csv(
+        out / f"{slug}_final_returns.csv",
+        ["method", "seeds", "budget", "iqm", "iqm_ci_low", "iqm_ci_high", "median", "mean"],
+        rows,
+    )
+    doc.paragraph("Final evaluation return (the last evaluation of each run):")
+    doc.table(
+        ["method", "seeds", "budget (env steps)", "IQM", "IQM 95% CI", "median", "mean"],
+        table,
+        f"{slug}_final_returns.csv",
+    )
+    return aggs
+
+
+def _interpretation(doc: Document, aggs: dict[str, Aggregate]) -> None:
+    """What the final returns can and cannot support, as bullets: few seeds, and which
+    pairs of methods the IQM intervals separate."""
+    labels = sorted(aggs)
+    notes = []
+    n_min = min(a.n_runs for a in aggs.values())
+    if n_min < 5:
+        notes.append(
+            f"With as few as {n_min} seed(s) per method, the intervals are wide and "
+            "a ranking of the methods is not supported; treat the table as a "
+            "sanity check, not a comparison."
+        )
+    for a, b in ((x, y) for i, x in enumerate(labels) for y in labels[i + 1 :]):
+        A, B = aggs[a], aggs[b]
+        if A.iqm_low <= B.iqm_high and B.iqm_low <= A.iqm_high:
+            notes.append(
+                f"The IQM intervals of {a} and {b} overlap: the data do not separate them."
+            )
+        else:
+            hi, lo = (a, b) if A.iqm > B.iqm else (b, a)
+            notes.append(
+                f"The IQM interval of {hi} lies above that of {lo}: at this budget "
+                f"and on these seeds, {hi} ends higher."
+            )
+    notes.append(
+        "The runs say nothing about budgets beyond the one stated, nor about "
+        "other tasks or hyperparameters."
+    )
+    doc.paragraph("What the data can and cannot support:")
+    doc.bullets(notes)
+
+
+# --- probability of improvement ---------------------------------------------------------------
+
+
+def _probability_of_improvement(
+    doc: Document, slug: str, methods: dict[str, list[RunRecord]], out: Path
+) -> None:
+    """P(PolyRL variant > baseline) on final returns, with its 95% CI, for each pair: a
+    table and its CSV; nothing where the task has no PolyRL method or no baseline."""
+    polyrl = sorted(lbl for lbl in methods if is_polyrl(methods[lbl][0]))
+    baselines = sorted(lbl for lbl in methods if lbl not in polyrl)
+    poi_rows = []
+    for p in polyrl:
+        for b in baselines:
+            est, lo, hi = probability_of_improvement(
+                [r.final_return for r in methods[p]], [r.final_return for r in methods[b]]
+            )
+            poi_rows.append([p, b, est, lo, hi])
+    if not poi_rows:
+        return
+    write_csv(
+        out / f"{slug}_probability_of_improvement.csv",
+        ["polyrl_method", "baseline", "p", "ci_low", "ci_high"],
+        poi_rows,
+    )
+    doc.paragraph(
+        "Probability that a run of the PolyRL method ends above a run of the "
+        "baseline (0.5: no difference), with its 95% bootstrap CI:"
+    )
+    doc.table(
+        ["PolyRL method", "baseline", "P(PolyRL > baseline)", "95% CI"],
+        [[p, b, f"{e:.2f}", f"[{lo:.2f}, {hi:.2f}]"] for p, b, e, lo, hi in poi_rows],
+        f"{slug}_probability_of_improvement.csv",
+    )
