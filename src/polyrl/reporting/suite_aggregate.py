@@ -88,14 +88,30 @@ def suite_aggregate_section(
         PolyRL method -> (P(method > best baseline), CI low, CI high); empty when there is
         no PolyRL method or no baseline.
     """
-    from rliable import metrics, plot_utils
-
     scores, ranges, tasks, left_out = normalized_scores(by_task)
     if len(tasks) < 2 or not scores:
         return {}
+    _introduction(doc, ranges, left_out, out)
+    point, ci = interval_estimates(scores, _summary, seed)
+    # rliable's create_performance_profile draws from numpy's global random state unseeded;
+    # the same profile through interval_estimates takes this report's seed.
+    profiles, profile_cis = interval_estimates(scores, _profile, seed)
+    methods = sorted(scores, key=lambda m: -point[m][0])
+    _aggregate_table(doc, scores, point, ci, methods, out)
+    colours = {m: s["color"] for m, s in method_styles(list(scores)).items()}
+    _interval_figure(doc, point, ci, methods, colours, out)
+    _profile_figure(doc, profiles, profile_cis, methods, colours, out)
+    return _against_best_baseline(doc, by_task, scores, point, out, seed)
+
+
+def _introduction(
+    doc: Document, ranges: dict[str, tuple[float, float]], left_out: list[str], out: Path
+) -> None:
+    """The section's heading, how the scores are normalized (normalization.csv: each
+    task's range), and which tasks separate nothing and which methods are left out."""
     doc.heading("Across the tasks")
     doc.paragraph(
-        f"Final returns of the {len(tasks)} tasks, each min-max normalized over every run "
+        f"Final returns of the {len(ranges)} tasks, each min-max normalized over every run "
         "on it (0: the lowest final return of any run, 1: the highest), then aggregated over "
         "runs and tasks with rliable: 95% stratified bootstrap CIs "
         f"({BOOTSTRAP_REPS} resamples, runs resampled within each task)."
@@ -114,21 +130,36 @@ def suite_aggregate_section(
     if left_out:
         doc.paragraph("Left out of the aggregates (unequal runs): " + "; ".join(left_out) + ".")
 
-    def summary(s: np.ndarray) -> np.ndarray:
-        return np.array(
-            [
-                metrics.aggregate_iqm(s),
-                metrics.aggregate_median(s),
-                metrics.aggregate_mean(s),
-                metrics.aggregate_optimality_gap(s),
-            ]
-        )
 
-    point, ci = interval_estimates(scores, summary, seed)
-    # rliable's create_performance_profile draws from numpy's global random state unseeded;
-    # the same profile through interval_estimates takes this report's seed.
-    profiles, profile_cis = interval_estimates(scores, _profile, seed)
-    methods = sorted(scores, key=lambda m: -point[m][0])
+def _summary(s: np.ndarray) -> np.ndarray:
+    """The METRICS of the (runs, tasks) scores, shape (4,): IQM, median, mean, optimality gap."""
+    # Imported here, as in polyrl.reporting.statistics: rliable imports arch and pandas,
+    # slow, and only a report of several tasks needs them.
+    from rliable import metrics
+
+    return np.array(
+        [
+            metrics.aggregate_iqm(s),
+            metrics.aggregate_median(s),
+            metrics.aggregate_mean(s),
+            metrics.aggregate_optimality_gap(s),
+        ]
+    )
+
+
+def _aggregate_table(
+    doc: Document,
+    scores: dict[str, np.ndarray],
+    point: dict[str, np.ndarray],
+    ci: dict[str, np.ndarray],
+    methods: list[str],
+    out: Path,
+) -> None:
+    """The METRICS of each method with their 95% CIs, a table and its CSV.
+
+    ``point[m]`` has shape (4,), ``ci[m]`` shape (2, 4): low and high row, one column per
+    metric; ``methods`` is the order of the rows.
+    """
     rows = [
         [m, scores[m].shape[0], *(v for k in range(4) for v in (point[m][k], *ci[m][:, k]))]
         for m in methods
@@ -149,7 +180,19 @@ def suite_aggregate_section(
         ],
         "aggregate_normalized_scores.csv",
     )
-    colours = {m: s["color"] for m, s in method_styles(list(scores)).items()}
+
+
+def _interval_figure(
+    doc: Document,
+    point: dict[str, np.ndarray],
+    ci: dict[str, np.ndarray],
+    methods: list[str],
+    colours: dict[str, str],
+    out: Path,
+) -> None:
+    """The METRICS' point estimates and CIs (shapes as in ``_aggregate_table``), drawn."""
+    from rliable import plot_utils  # imported here: see _summary
+
     fig, _ = plot_utils.plot_interval_estimates(
         point, ci, list(METRICS), algorithms=methods, colors=colours, xlabel="normalized score",
         subfigure_width=4.5, max_ticks=3,
@@ -162,6 +205,20 @@ def suite_aggregate_section(
         "Normalized final score across the tasks: point estimates and 95% stratified "
         "bootstrap CIs (optimality gap: lower is better).",
     )
+
+
+def _profile_figure(
+    doc: Document,
+    profiles: dict[str, np.ndarray],
+    profile_cis: dict[str, np.ndarray],
+    methods: list[str],
+    colours: dict[str, str],
+    out: Path,
+) -> None:
+    """The performance profiles, a figure and its CSV: ``profiles[m]`` has shape
+    (len(THRESHOLDS),), ``profile_cis[m]`` shape (2, len(THRESHOLDS)), low and high."""
+    from rliable import plot_utils  # imported here: see _summary
+
     fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=110)
     plot_utils.plot_performance_profiles(
         profiles, THRESHOLDS, performance_profile_cis=profile_cis, colors=colours, ax=ax,
@@ -184,7 +241,6 @@ def suite_aggregate_section(
         "Performance profiles: the fraction of runs whose normalized final score is above "
         "each threshold, with 95% bootstrap bands.",
     )
-    return _against_best_baseline(doc, by_task, scores, point, out, seed)
 
 
 def _profile(s: np.ndarray) -> np.ndarray:
