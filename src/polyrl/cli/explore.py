@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 from typing import Any
 
 import gymnasium
@@ -27,8 +28,8 @@ from polyrl import atomic, envs
 from polyrl.checks import require_int_at_least, require_output_dir, require_positive
 from polyrl.cli.env_kwargs import add_env_kwargs
 from polyrl.envs import position_xy
-from polyrl.explore import explorer_names, make_explorer
-from polyrl.explore.trace import summarise
+from polyrl.explore import Explorer, explorer_names, make_explorer
+from polyrl.explore.trace import ExplorationTrace, summarise
 from polyrl.training.environment import check_env
 from polyrl.training.run_dir import RunDirectory
 
@@ -112,8 +113,7 @@ def make_env(env_id: str, env_kwargs: dict[str, Any]):
 
 def run(args: argparse.Namespace) -> int:
     # Imported here, not at the top: `polyrl --help` builds every command's options and
-    # must not wait for JAX (the seeded streams) or matplotlib.
-    from polyrl.reporting.action_maps import action_heatmap
+    # must not wait for JAX (the seeded streams).
     from polyrl.training.pure_exploration import explore_env
     from polyrl.training.seeding import Streams
 
@@ -122,29 +122,8 @@ def run(args: argparse.Namespace) -> int:
     cell = require_positive("--cell", args.cell)
     params = parse_params(args.param)
     streams = Streams(args.seed)
-    env = make_env(args.env, args.env_kwargs)
-    low = np.asarray(env.action_space.low, dtype=np.float64)
-    high = np.asarray(env.action_space.high, dtype=np.float64)
-    # Building the strategy validates its name and parameters before anything is written.
-    explorer = make_explorer(
-        args.explorer,
-        low=low,
-        high=high,
-        dim=low.shape[0],
-        seed=streams.generator("explorer"),
-        **params,
-    )
-    explorer.reset()
-    env.reset(seed=0)
-    position_xy(env)  # refuses, before anything is written, a task with no known position
-    run_dir = RunDirectory(out)
-    if run_dir.holds_run_files() and not args.force:
-        raise ValueError(
-            f"--out {str(run_dir.path)!r} holds a run already; choose another directory or "
-            "pass --force to overwrite it"
-        )
-    if args.force:
-        run_dir.clear()
+    env, explorer, low, high = _env_and_strategy(args, params, streams.generator("explorer"))
+    run_dir = _run_directory(out, args.force)
     run_dir.write_config(
         {
             "command": "explore",
@@ -164,32 +143,84 @@ def run(args: argparse.Namespace) -> int:
     trace = explore_env(env, explorer, steps, rng=streams.generator("env"), progress=args.progress)
     wall = time.perf_counter() - started
     summary = summarise(trace, low, high, cell=cell)
+    _write_trace(
+        run_dir, trace, low, high, f"{args.explorer} on {args.env}\n{steps} steps, seed {args.seed}"
+    )
+    episodes = int(trace.episode_start.sum())
+    run_dir.write_status(
+        "completed",
+        env_step=steps,
+        episodes=episodes,
+        wall_time=wall,
+        sps=steps / max(wall, 1e-9),
+        summary=summary,
+    )
+    _print_summary(args, steps, episodes, cell, summary)
+    print(f"wrote {run_dir.path}/config.json, exploration.npz, actions.png and status.json")
+    return 0
+
+
+def _env_and_strategy(
+    args: argparse.Namespace, params: dict[str, Any], rng: np.random.Generator
+) -> tuple[gymnasium.Env, Explorer, np.ndarray, np.ndarray]:
+    """The task and the strategy (drawing from ``rng``), reset, with the action box's low
+    and high, shape (d,).
+
+    Both are built, and so checked, before anything is written: the strategy's name and
+    parameters, and that the task has a known 2-D position.
+    """
+    env = make_env(args.env, args.env_kwargs)
+    low = np.asarray(env.action_space.low, dtype=np.float64)
+    high = np.asarray(env.action_space.high, dtype=np.float64)
+    explorer = make_explorer(
+        args.explorer, low=low, high=high, dim=low.shape[0], seed=rng, **params
+    )
+    explorer.reset()
+    env.reset(seed=0)
+    position_xy(env)  # refuses a task with no known position
+    return env, explorer, low, high
+
+
+def _run_directory(out: Path, force: bool) -> RunDirectory:
+    """The run directory at ``out``, emptied with ``force``; one that holds a run already
+    is refused without it, so that a second explore never mixes its files with the first's."""
+    run_dir = RunDirectory(out)
+    if run_dir.holds_run_files() and not force:
+        raise ValueError(
+            f"--out {str(run_dir.path)!r} holds a run already; choose another directory or "
+            "pass --force to overwrite it"
+        )
+    if force:
+        run_dir.clear()
+    return run_dir
+
+
+def _write_trace(
+    run_dir: RunDirectory, trace: ExplorationTrace, low: np.ndarray, high: np.ndarray, title: str
+) -> None:
+    """exploration.npz (the trace's arrays) and actions.png (the heatmap of its actions)."""
+    # Imported here, not at the top: `polyrl --help` must not wait for matplotlib.
+    from polyrl.reporting.action_maps import action_heatmap
+
     run_dir.write_exploration(
         actions=trace.actions,
         states=trace.states,
         positions=trace.positions,
         episode_start=trace.episode_start,
     )
-    fig = action_heatmap(
-        heatmap_points(trace.actions, trace.episode_start),
-        low,
-        high,
-        title=f"{args.explorer} on {args.env}\n{steps} steps, seed {args.seed}",
-    )
+    fig = action_heatmap(heatmap_points(trace.actions, trace.episode_start), low, high, title=title)
     atomic.save_figure(run_dir.file("actions.png"), fig)
-    run_dir.write_status(
-        "completed",
-        env_step=steps,
-        episodes=int(trace.episode_start.sum()),
-        wall_time=wall,
-        sps=steps / max(wall, 1e-9),
-        summary=summary,
-    )
+
+
+def _print_summary(
+    args: argparse.Namespace, steps: int, episodes: int, cell: float, summary: dict
+) -> None:
+    """The run's measures from ``summarise``, one per line, names aligned."""
     lp = summary["action_persistence_length"]
     lp_dir = summary["action_direction_persistence"]
     rows = [
         ("env / explorer", f"{args.env} / {args.explorer}"),
-        ("steps (episodes)", f"{steps} ({int(trace.episode_start.sum())})"),
+        ("steps (episodes)", f"{steps} ({episodes})"),
         ("action-space coverage (20 cells/dim)", f"{summary['action_coverage']:.3f}"),
         (f"state-space coverage (area of {cell:g}-cells visited)", f"{summary['state_area']:.4g}"),
         ("radius of gyration of the position", f"{summary['position_rg']:.4g}"),
@@ -199,5 +230,3 @@ def run(args: argparse.Namespace) -> int:
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"{k:<{width}}  {v}")
-    print(f"wrote {run_dir.path}/config.json, exploration.npz, actions.png and status.json")
-    return 0
