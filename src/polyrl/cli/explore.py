@@ -17,19 +17,16 @@ keyword arguments as --env-kwargs KEY=VALUE ..., for example --env-kwargs thresh
 from __future__ import annotations
 
 import argparse
-import time
 from typing import Any
 
-import gymnasium
 import numpy as np
 
-from polyrl import atomic, envs
+from polyrl import atomic
 from polyrl.checks import require_int_at_least, require_output_dir, require_positive
 from polyrl.cli.env_kwargs import add_env_kwargs
-from polyrl.envs import position_xy
-from polyrl.explore import explorer_names, make_explorer
-from polyrl.explore.trace import summarise
-from polyrl.envs.making import check_env
+from polyrl.explore import explorer_names
+from polyrl.explore.trace import ExplorationTrace
+from polyrl.settings.explore_config import ExploreConfig
 from polyrl.training.run_dir import RunDirectory
 
 
@@ -99,97 +96,47 @@ def heatmap_points(actions: np.ndarray, episode_start: np.ndarray) -> np.ndarray
     return np.insert(actions, starts, np.nan, axis=0)
 
 
-def make_env(env_id: str, env_kwargs: dict[str, Any]):
-    check_env(env_id, env_kwargs)
-    try:
-        env = envs.make(env_id, **env_kwargs)
-    except (gymnasium.error.Error, TypeError) as err:
-        raise ValueError(f"cannot make env {env_id!r} with {env_kwargs}: {err}") from None
-    if not isinstance(env.action_space, gymnasium.spaces.Box):
-        raise ValueError(f"env {env_id!r} must have a Box action space, got {env.action_space}")
-    return env
-
-
 def run(args: argparse.Namespace) -> int:
     # Imported here, not at the top: `polyrl --help` builds every command's options and
-    # must not wait for JAX (the seeded streams) or matplotlib.
-    from polyrl.reporting.action_maps import action_heatmap
-    from polyrl.training.pure_exploration import explore_env
-    from polyrl.training.seeding import Streams
+    # must not wait for JAX (the seeded streams).
+    from polyrl.training.exploration_run import run_exploration
 
     steps = require_int_at_least("--steps", args.steps, 2)
     out = require_output_dir("--out", args.out)
     cell = require_positive("--cell", args.cell)
-    params = parse_params(args.param)
-    streams = Streams(args.seed)
-    env = make_env(args.env, args.env_kwargs)
-    low = np.asarray(env.action_space.low, dtype=np.float64)
-    high = np.asarray(env.action_space.high, dtype=np.float64)
-    # Building the strategy validates its name and parameters before anything is written.
-    explorer = make_explorer(
-        args.explorer,
-        low=low,
-        high=high,
-        dim=low.shape[0],
-        seed=streams.generator("explorer"),
-        **params,
-    )
-    explorer.reset()
-    env.reset(seed=0)
-    position_xy(env)  # refuses, before anything is written, a task with no known position
+    config = ExploreConfig.make(
+        args.explorer, parse_params(args.param), env=args.env, env_kwargs=args.env_kwargs,
+        steps=steps, seed=args.seed, state_cell=cell,
+    )  # fmt: skip
     run_dir = RunDirectory(out)
-    if run_dir.holds_run_files() and not args.force:
-        raise ValueError(
-            f"--out {str(run_dir.path)!r} holds a run already; choose another directory or "
-            "pass --force to overwrite it"
-        )
-    if args.force:
-        run_dir.clear()
-    run_dir.write_config(
-        {
-            "command": "explore",
-            "env": args.env,
-            "env_kwargs": args.env_kwargs,
-            "explorer": args.explorer,
-            "explorer_params": params,
-            "steps": steps,
-            "seed": args.seed,
-            "state_cell": cell,
-            "action_low": low,
-            "action_high": high,
-        }
-    )
-    run_dir.write_status("running", env_step=0)
-    started = time.perf_counter()
-    trace = explore_env(env, explorer, steps, rng=streams.generator("env"), progress=args.progress)
-    wall = time.perf_counter() - started
-    summary = summarise(trace, low, high, cell=cell)
-    run_dir.write_exploration(
-        actions=trace.actions,
-        states=trace.states,
-        positions=trace.positions,
-        episode_start=trace.episode_start,
-    )
-    fig = action_heatmap(
-        heatmap_points(trace.actions, trace.episode_start),
-        low,
-        high,
-        title=f"{args.explorer} on {args.env}\n{steps} steps, seed {args.seed}",
-    )
+    result = run_exploration(config, run_dir, force=args.force, progress=args.progress)
+    title = f"{args.explorer} on {args.env}\n{steps} steps, seed {args.seed}"
+    _write_heatmap(run_dir, result.trace, result.low, result.high, title)
+    _print_summary(args, steps, int(result.trace.episode_start.sum()), cell, result.summary)
+    print(f"wrote {run_dir.path}/config.json, exploration.npz, actions.png and status.json")
+    return 0
+
+
+def _write_heatmap(
+    run_dir: RunDirectory, trace: ExplorationTrace, low: np.ndarray, high: np.ndarray, title: str
+) -> None:
+    """actions.png: the heatmap of the trace's actions."""
+    # Imported here, not at the top: `polyrl --help` must not wait for matplotlib.
+    from polyrl.reporting.action_maps import action_heatmap
+
+    fig = action_heatmap(heatmap_points(trace.actions, trace.episode_start), low, high, title=title)
     atomic.save_figure(run_dir.file("actions.png"), fig)
-    run_dir.write_status(
-        "completed",
-        env_step=steps,
-        episodes=int(trace.episode_start.sum()),
-        wall_time=wall,
-        sps=steps / max(wall, 1e-9),
-        summary=summary,
-    )
+
+
+def _print_summary(
+    args: argparse.Namespace, steps: int, episodes: int, cell: float, summary: dict
+) -> None:
+    """The run's measures from ``summarise``, one per line, names aligned."""
     lp = summary["action_persistence_length"]
     lp_dir = summary["action_direction_persistence"]
     rows = [
         ("env / explorer", f"{args.env} / {args.explorer}"),
-        ("steps (episodes)", f"{steps} ({int(trace.episode_start.sum())})"),
+        ("steps (episodes)", f"{steps} ({episodes})"),
         ("action-space coverage (20 cells/dim)", f"{summary['action_coverage']:.3f}"),
         (f"state-space coverage (area of {cell:g}-cells visited)", f"{summary['state_area']:.4g}"),
         ("radius of gyration of the position", f"{summary['position_rg']:.4g}"),
@@ -199,5 +146,3 @@ def run(args: argparse.Namespace) -> int:
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"{k:<{width}}  {v}")
-    print(f"wrote {run_dir.path}/config.json, exploration.npz, actions.png and status.json")
-    return 0

@@ -58,7 +58,7 @@ def make_env(env_id: str, env_kwargs: Mapping[str, Any] | None = None) -> gym.En
     check_env(env_id, kwargs)
     try:
         env = make(env_id, **kwargs)
-    except TypeError as err:  # a keyword the constructor refused, where check_env could not tell
+    except (gym.error.Error, TypeError) as err:  # refused where check_env could not tell
         raise ValueError(f"cannot make env {env_id!r} with env_kwargs {kwargs}: {err}") from None
     action_space, obs_space = env.action_space, env.observation_space
     if not isinstance(action_space, gym.spaces.Box):
