@@ -79,9 +79,9 @@ from polyrl import agents, atomic, replay
 from polyrl.agents.base import AgentSpec, Batch
 from polyrl.checks import unknown_name_message
 from polyrl.launch import start_run
+from polyrl.settings.train_config import build_config
 from polyrl.training import RunDirectory
 from polyrl.training.compile_clock import compile_seconds
-from polyrl.settings.train_config import build_config
 from polyrl.training.evaluation import Evaluator
 
 

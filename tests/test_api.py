@@ -62,10 +62,11 @@ def test_the_final_policy_file_acts_bitwise_as_the_checkpoints_learner(tmp_path)
     )
     from_file = np.load(tmp_path / "a.npy")
     # The same actions from the learner state the checkpoint restores.
-    from polyrl.agents import get_learner
-    from polyrl.settings import TrainConfig
-    from polyrl.envs.making import make_env
     from polyrl.training.launch import _fresh_state
+
+    from polyrl.agents import get_learner
+    from polyrl.envs.making import make_env
+    from polyrl.settings import TrainConfig
     from polyrl.training.loops import LOOP_STATES
     from polyrl.training.run_state import checkpoint_contents, restore_contents
 

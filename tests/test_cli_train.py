@@ -14,8 +14,8 @@ from polyrl.agents import learner_names
 from polyrl.cli.main import main
 from polyrl.explore import explorer_names
 from polyrl.settings import LoopConfig
-from polyrl.training import METRICS_COLUMNS, RunDirectory
 from polyrl.settings.schema import agent_fields, explorer_params
+from polyrl.training import METRICS_COLUMNS, RunDirectory
 
 # A few thousand steps of Algorithm 1 on Hopper-v5 with small networks: two cycles of
 # 1000 exploration and 1000 DDPG steps, evaluated twice.

@@ -78,10 +78,11 @@ def test_dry_run_lists_runs_and_writes_nothing(tmp_path, capsys):
 def test_a_sweeps_runs_share_compiled_functions_and_train_as_without_them(tmp_path):
     import csv
 
+    from polyrl.training.launch import start_run
+
     from polyrl.experiments.backends import COMPILE_CACHE
     from polyrl.reporting.run_identity import results_digest
     from polyrl.settings import TrainConfig
-    from polyrl.training.launch import start_run
 
     f = sweep_file(tmp_path, 'env = ["Pendulum-v1"]\nexplorer = ["gaussian"]\nseed = [0, 1]\n')
     out = tmp_path / "sw"

@@ -54,7 +54,8 @@ for path in sys.argv[3:]:
     out[policy.learner + "_single"] = np.stack([policy.act(o) for o in obs])
 np.savez(sys.argv[2], **out)
 # The policy needs no training code: neither the train layer nor a checkpoint reader.
-print(sorted(m for m in ("polyrl.training", "polyrl.training.checkpoint", "torch") if m in sys.modules))
+training = ("polyrl.training", "polyrl.training.checkpoint", "torch")
+print(sorted(m for m in training if m in sys.modules))
 """
 
 

@@ -4,15 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from polyrl.training.launch import _fresh_state
 from stable_baselines3.common.env_util import make_vec_env
 
-from polyrl.integrations.sb3_models import DDPGRandomStart
-from polyrl.settings import get_preset, resolve_config
-from polyrl.launch import start_run
-from polyrl.training import checkpoint
-from polyrl.settings import LoopConfig
 from polyrl.envs.making import make_env
-from polyrl.training.launch import _fresh_state
+from polyrl.integrations.sb3_models import DDPGRandomStart
+from polyrl.launch import start_run
+from polyrl.settings import LoopConfig, get_preset, resolve_config
+from polyrl.training import checkpoint
 from polyrl.training.run_dir import CHECKPOINT
 from polyrl.training.run_state import checkpoint_contents
 from polyrl.training.seeding import Streams

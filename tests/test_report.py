@@ -9,12 +9,11 @@ import shutil
 import numpy as np
 import pytest
 from PIL import Image
+from polyrl.training.launch import start_run
 from scipy import stats
 
 from polyrl.cli.main import main
-from polyrl.settings import resolve_config
-from polyrl.training.launch import start_run
-from polyrl.settings import get_preset
+from polyrl.settings import get_preset, resolve_config
 from polyrl.training.run_dir import RunDirectory
 
 TINY = {

@@ -9,13 +9,12 @@ import math
 
 import numpy as np
 import pytest
+from polyrl.training.launch import start_run
 from scipy import stats
 
 from polyrl.reporting.build import build_report
 from polyrl.reporting.sensitivity_section import SensitivityPoint, choose
-from polyrl.settings import resolve_config
-from polyrl.training.launch import start_run
-from polyrl.settings import get_preset
+from polyrl.settings import get_preset, resolve_config
 
 LOOP = {
     "steps": 300,

@@ -6,11 +6,11 @@ import csv
 
 import numpy as np
 import pytest
+from polyrl.training.external_learners import DEFAULT_EXPLORERS
 from stable_baselines3.common.env_util import make_vec_env
 
 from polyrl.explore import make_explorer
 from polyrl.integrations.sb3_baselines import SACWithWarmup, train_sb3
-from polyrl.training.external_learners import DEFAULT_EXPLORERS
 from polyrl.training.run_dir import METRICS_COLUMNS, RunDirectory
 
 TINY = {"learning_starts": 100, "batch_size": 32, "policy_kwargs": {"net_arch": [16, 16]}}

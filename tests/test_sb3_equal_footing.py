@@ -7,16 +7,16 @@ import json
 
 import numpy as np
 import pytest
+from polyrl.training.external_learners import SB3_TWINS
 
 import polyrl
 from polyrl.cli.main import main
+from polyrl.envs.making import make_env
 from polyrl.experiments.grid import expand
 from polyrl.experiments.sweep_file import load_sweep
 from polyrl.integrations import SB3_AGENTS
 from polyrl.integrations.sb3_models import AGENTS
-from polyrl.envs.making import make_env
 from polyrl.training.evaluation import Evaluator
-from polyrl.training.external_learners import SB3_TWINS
 from polyrl.training.seeding import Streams
 
 # One config file for both runs: every learner setting differs from the presets'.

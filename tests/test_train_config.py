@@ -6,8 +6,7 @@ import math
 
 import pytest
 
-from polyrl.settings import LoopConfig, get_preset, load_toml, resolve_config
-from polyrl.settings import TrainConfig
+from polyrl.settings import LoopConfig, TrainConfig, get_preset, load_toml, resolve_config
 
 
 def test_paper_preset_holds_every_number_of_the_paper() -> None:

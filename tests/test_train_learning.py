@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 from polyrl.agents import get_learner
-from polyrl.settings import get_preset, resolve_config
-from polyrl.launch import start_run
-from polyrl.training import RunDirectory, checkpoint, state_decoding
 from polyrl.envs.making import make_env
+from polyrl.launch import start_run
+from polyrl.settings import get_preset, resolve_config
+from polyrl.training import RunDirectory, checkpoint, state_decoding
 from polyrl.training.environment import agent_spec
 from polyrl.training.seeding import Streams
 

@@ -7,8 +7,8 @@ import pytest
 
 from polyrl.agents import learner_names
 from polyrl.explore import explorer_names
-from polyrl.settings import get_preset, resolve_config
 from polyrl.launch import start_run
+from polyrl.settings import get_preset, resolve_config
 from polyrl.training import RunDirectory
 
 STEP_SIZE = 0.0004  # b0: consecutive actions of one chain are this far apart, at most

@@ -12,8 +12,8 @@ from polyrl import replay
 from polyrl.agents import get_learner
 from polyrl.checks import machine_memory
 from polyrl.cli.main import main
-from polyrl.settings import LoopConfig, get_preset, resolve_config
 from polyrl.envs.making import make_env
+from polyrl.settings import LoopConfig, get_preset, resolve_config
 from polyrl.training.environment import agent_spec
 from polyrl.training.memory import estimate
 from polyrl.training.untrained import UntrainedRunWarning

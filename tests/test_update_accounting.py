@@ -6,9 +6,9 @@ import csv
 
 import pytest
 
+from polyrl.launch import start_run
 from polyrl.reporting.build import build_report
 from polyrl.settings import get_preset, resolve_config
-from polyrl.launch import start_run
 from polyrl.training.run_dir import ACCOUNTING_COLUMNS, RunDirectory
 
 # Algorithm 1 in two cycles of E = 200 exploration and T = 300 policy steps; both buffers

@@ -178,7 +178,7 @@ def benchmark(
     was interrupted; the report is written again from every run in ``out``.
     """
     from polyrl.experiments.runner import Execution
-    from polyrl.experiments.study import reproduce_commands, run_study
+    from polyrl.experiments.study import reproduce_commands, run_suite_study
     from polyrl.experiments.suites import load_suite, select_runs
 
     execution = Execution(backend, workers, threads, address, retry_failed, progress)
@@ -186,7 +186,7 @@ def benchmark(
     chosen = whole if only is None else select_runs(whole, only)
     default_out = Path("studies") / f"{whole.name}-{whole.budget}"
     where = require_output_dir("out", default_out if out is None else out)
-    summary = run_study(chosen, where, execution)
+    summary = run_suite_study(chosen, where, execution)
     if summary.completed == 0:
         return StudyResult(where, summary, None)
     from polyrl.reporting.build import build_report

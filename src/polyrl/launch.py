@@ -1,14 +1,15 @@
 """Starting and resuming any run, polyrl's learners or another library's: the one entry.
 
-``start_run`` trains a resolved config into a new run directory, ``resume_run`` continues
-one from its last checkpoint, and ``run_sweep_point`` does what a sweep's run needs
-(resume it where it can, else start it over; a coverage run's pure exploration). The API, the sweep worker and the benchmark
-start every run here. Each holds the run directory's lock for the whole run
-(``polyrl.training.run_lock``), so a second process is refused, naming the first; then
-the run's family (``TrainConfig.family``, chosen by ``polyrl.settings.choice``) trains
-it: polyrl's JAX learners (``polyrl.training.jax_run``) or Stable-Baselines3's
-(``polyrl.integrations.sb3_baselines``, imported only for its runs, so that JAX runs never
-load torch). Both write the same run directory through the same lifecycle
+``start_run`` trains a resolved config into a new run directory, ``resume_run``
+continues one from its last checkpoint, and ``run_sweep_point`` does what a sweep's run
+needs (resume it where it can, else start it over; a coverage run's pure exploration).
+The API, the sweep worker and the benchmark start every run here. Each holds the run
+directory's lock for the whole run (``polyrl.training.run_lock``), so a second process
+is refused, naming the first; then the run's family (``TrainConfig.family``, chosen by
+``polyrl.settings.choice``) trains it: polyrl's JAX learners
+(``polyrl.training.jax_run``) or Stable-Baselines3's
+(``polyrl.integrations.sb3_baselines``, imported only for its runs, so that JAX runs
+never load torch). Both write the same run directory through the same lifecycle
 (``polyrl.training.lifecycle``).
 """
 

@@ -33,10 +33,10 @@ import numpy as np
 from flax import serialization
 
 from polyrl import atomic
-from polyrl.version import __version__
 from polyrl.agents.base import AgentSpec
 from polyrl.agents.networks import DeterministicActor, GaussianActor, scale_to_box
 from polyrl.agents.registry import get_learner, learner_names
+from polyrl.version import __version__
 
 FORMAT = "polyrl-policy"
 FORMAT_VERSION = 1

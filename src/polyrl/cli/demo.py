@@ -7,8 +7,9 @@ there. The demo
 
 1. drives the maze with each strategy alone (no learning), equal steps, several seeds,
    and measures the free cells each visits: the state coverage;
-2. trains DDPG with each (PolyRL's two forms, Gaussian and pink noise) for a few seeds on
-   the local backend (a sweep, so an interrupted demo resumes where it stopped);
+2. trains DDPG with each (PolyRL's two forms, Gaussian and pink noise) for a few seeds;
+   both are the runs of one study on the local backend (a sweep, so both cores work and
+   an interrupted demo resumes where it stopped);
 3. writes the report: the coverage first, then how many training episodes found the
    goal, then the returns, each stated plainly whichever way it falls.
 
@@ -21,10 +22,9 @@ import argparse
 
 from polyrl import atomic
 from polyrl.checks import require_int_at_least, require_output_dir
-from polyrl.experiments.backends import make_backend
 from polyrl.experiments.grid import expand
-from polyrl.experiments.runner import run_sweep
-from polyrl.experiments.store import SweepStore
+from polyrl.experiments.runner import Execution
+from polyrl.experiments.study import run_study
 from polyrl.experiments.sweep_file import load_sweep
 
 TASK = "polyrl/Maze2D-v0"
@@ -75,17 +75,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     # Imported here, not at the top: `polyrl --help` builds every command's options and
     # must not wait for matplotlib or the training stack.
-    from polyrl.experiments.coverage_study import explore_strategies
     from polyrl.reporting.build import build_report
-    from polyrl.reporting.coverage_section import goal_episodes_section, state_coverage_section
-    from polyrl.reporting.methods import group_by_method
-    from polyrl.reporting.run_records import load_runs
+    from polyrl.reporting.study_page import StudyPage
 
     seeds = require_int_at_least("--seeds", args.seeds, 1)
     steps = require_int_at_least("--steps", args.steps, 1000)
     coverage_steps = require_int_at_least("--coverage-steps", args.coverage_steps, 100)
-    if args.workers is not None:
-        require_int_at_least("--workers", args.workers, 1)
+    execution = Execution(workers=args.workers)
     out = require_output_dir("--out", args.out)
     sweep_file = out / "demo.toml"
     names = ", ".join(f'"{s}"' for s in STRATEGIES)
@@ -98,27 +94,18 @@ def run(args: argparse.Namespace) -> int:
         f"polyrl demo: {len(STRATEGIES)} strategies on {TASK}: {seeds} seed(s) each of "
         f"{coverage_steps} steps alone, then {len(runs)} DDPG runs of {steps} steps"
     )
-    # The parameters each strategy trains with, so that coverage and training agree.
-    params = {}
-    for r in runs:
-        params.setdefault(r.config.loop.explorer, (r.config.loop.explorer, r.config.explorer))
-    traces = explore_strategies(TASK, params, coverage_steps, seeds)
-    store = SweepStore(out / "sweep")
-    backend = make_backend("local", store.path, workers=args.workers, address=None, threads=1)
-    summary = run_sweep(store, runs, sweep_file, backend)
+    # Each strategy alone with the parameters it trains with, on the same workers.
+    study = out / "sweep"
+    summary = run_study(runs, (coverage_steps, seeds), sweep_file, study, execution)
     if summary.failed:
-        print(f"{summary.failed} run(s) failed; see `polyrl status {store.path}`")
-
-    def opening(doc, report_dir) -> None:
-        doc.paragraph(
-            f"polyrl demo: does the exploration strategy decide what DDPG learns in a "
-            f"sparse-reward maze? {TASK}, {seeds} seed(s) per strategy, {steps} env steps "
-            "per training run; first where each strategy goes, then what DDPG learns."
-        )
-        state_coverage_section(doc, report_dir, TASK, traces, coverage_steps)
-        records, _ = load_runs([store.path])
-        goal_episodes_section(doc, report_dir, TASK, group_by_method(records))
-
-    report = build_report([store.path], out / "report", opening=opening)
+        print(f"{summary.failed} run(s) failed; see `polyrl status {study}`")
+    page = StudyPage(
+        f"polyrl demo: does the exploration strategy decide what DDPG learns in a "
+        f"sparse-reward maze? {TASK}, {seeds} seed(s) per strategy, {steps} env steps "
+        "per training run; first where each strategy goes, then what DDPG learns.",
+        goal_tasks=[TASK],
+        coverage_first=True,
+    )
+    report = build_report([study], out / "report", study=page)
     print(f"report: {report.html}")
     return 1 if summary.failed else 0

@@ -20,8 +20,8 @@ import warnings
 from collections.abc import Sequence
 from typing import Any
 
-from polyrl.version import __version__
 from polyrl.atomic import WriteError
+from polyrl.version import __version__
 
 # (name, module, one-line help), in the order --help lists them.
 COMMANDS: tuple[tuple[str, str, str], ...] = (

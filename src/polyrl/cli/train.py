@@ -231,7 +231,9 @@ def _strategy_defaults(name: str, users: list[str]) -> str:
 
 def _learner_defaults(name: str) -> str:
     return ", ".join(
-        f"{a}: {_format(agent_fields(a)[name])}" for a in jax_learner_names() if name in agent_fields(a)
+        f"{a}: {_format(agent_fields(a)[name])}"
+        for a in jax_learner_names()
+        if name in agent_fields(a)
     )
 
 

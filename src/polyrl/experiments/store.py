@@ -142,4 +142,3 @@ class SweepStore:
                 return True
             fcntl.flock(f, fcntl.LOCK_UN)
         return False
-

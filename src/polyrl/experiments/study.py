@@ -26,13 +26,14 @@ NOT_MEASURED = ("warmup", "gsde", "none")
 COVERAGE_PREFIX = "coverage"
 
 
-def coverage_points(suite: SuiteRuns) -> list[RunPoint]:
-    """The coverage runs of ``suite``: each distinct (task, strategy, parameters) of its
-    training runs, on each coverage seed; none where it has no ``[coverage]`` table."""
-    if suite.coverage_steps <= 0:
+def coverage_points(runs: list[RunPoint], steps: int, seeds: int) -> list[RunPoint]:
+    """The coverage runs of a study of ``runs``: each distinct (task, strategy,
+    parameters) of them, ``steps`` steps on each of seeds 0 .. seeds-1; none where
+    ``steps`` is 0."""
+    if steps <= 0:
         return []
     points: dict[str, RunPoint] = {}
-    for run in suite.runs:
+    for run in runs:
         loop = run.config.loop
         if loop.explorer in NOT_MEASURED:
             continue
@@ -40,20 +41,31 @@ def coverage_points(suite: SuiteRuns) -> list[RunPoint]:
         defaults = explorer_params(loop.explorer)
         point = {"env": loop.env, "explorer": loop.explorer}
         point |= {f"explorer.{k}": v for k, v in params.items() if v != defaults[k]}
-        for seed in range(suite.coverage_seeds):
+        for seed in range(seeds):
             config = ExploreConfig(
                 env=loop.env, explorer=loop.explorer, params=run.config.explorer,
-                steps=suite.coverage_steps, seed=seed, env_kwargs=dict(loop.env_kwargs),
+                steps=steps, seed=seed, env_kwargs=dict(loop.env_kwargs),
             )  # fmt: skip
             name = f"{COVERAGE_PREFIX}__{run_name({**point, 'seed': seed})}"
             points.setdefault(name, RunPoint(name, {**point, "seed": seed}, config))
     return list(points.values())
 
 
-def run_study(suite: SuiteRuns, out: Path, execution: Execution) -> SweepSummary:
-    """Train ``suite``'s runs and take its coverage runs in the study directory ``out``;
-    rerunning skips what is done and resumes what was interrupted."""
-    return run_grid(out, [*suite.runs, *coverage_points(suite)], suite.path, execution)
+def run_study(
+    runs: list[RunPoint], coverage: tuple[int, int], source: Path, out: Path, execution: Execution
+) -> SweepSummary:
+    """Train ``runs`` (expanded from the suite or sweep file ``source``) and take their
+    coverage runs (``coverage``: steps and seeds; 0 steps: none) in the study directory
+    ``out``; rerunning skips what is done and resumes what was interrupted."""
+    points = [*runs, *coverage_points(runs, *coverage)]
+    return run_grid(out, points, source, execution)
+
+
+def run_suite_study(suite: SuiteRuns, out: Path, execution: Execution) -> SweepSummary:
+    """``run_study`` of a benchmark suite at its budget, its ``[coverage]`` table's runs
+    included."""
+    coverage = (suite.coverage_steps, suite.coverage_seeds)
+    return run_study(suite.runs, coverage, suite.path, out, execution)
 
 
 def study_command(suite: SuiteRuns, steps: int | None) -> list[str]:

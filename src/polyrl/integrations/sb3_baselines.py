@@ -146,7 +146,9 @@ def _build_model(
     # The steps before the policy acts: SB3's learning_starts unless random_steps is given.
     warm_steps = getattr(model, "learning_starts", 0) if random_steps is None else random_steps
     warm_steps = 0 if explorer == "gsde" else warm_steps
-    return _Model(model, warmup, warm_steps, _exploration(agent, explorer, params, kwargs, warm_steps))
+    return _Model(
+        model, warmup, warm_steps, _exploration(agent, explorer, params, kwargs, warm_steps)
+    )
 
 
 def _exploration(

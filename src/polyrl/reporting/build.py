@@ -14,7 +14,6 @@ and listed; runs of one config and seed with different results are kept and flag
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,12 +21,14 @@ import numpy as np
 
 from polyrl import atomic
 from polyrl.reporting.document import Document
+from polyrl.reporting.exploration_runs import load_exploration_runs
 from polyrl.reporting.methods import group_by_method
 from polyrl.reporting.outputs import write_csv
 from polyrl.reporting.paper_benchmarks import PAPER_MAX_RETURNS, paper_task
 from polyrl.reporting.run_identity import DistinctRuns, conflict_message, distinct_runs
 from polyrl.reporting.run_records import RunRecord, load_runs
 from polyrl.reporting.sensitivity_section import sensitivity_section, strategy_coverage
+from polyrl.reporting.study_page import StudyPage, write_opening
 from polyrl.reporting.suite_aggregate import suite_aggregate_section
 from polyrl.reporting.task_section import task_section
 
@@ -53,26 +54,15 @@ class BuiltReport:
     against_best_baseline: dict[str, tuple[float, float, float]]
 
 
-def build_report(
-    paths: list[Path],
-    out: Path,
-    *,
-    opening: Callable[[Document, Path], None] | None = None,
-    reproduce: Callable[[RunRecord], str] | None = None,
-    coverage_steps: int = 0,
-    coverage_seeds: int = 3,
-    workers: int = 1,
-) -> BuiltReport:
-    """Write report.md, report.html, PNG figures and CSV data into ``out``.
+def build_report(paths: list[Path], out: Path, *, study: StudyPage | None = None) -> BuiltReport:
+    """Write report.md, report.html, PNG figures and CSV data into ``out`` from the runs
+    under ``paths`` (run and sweep directories).
 
-    ``opening(doc, out)``, where given, writes the report's first blocks (and any files
-    they show into ``out``) before the per-task sections: what a study is, or the figure a
-    reader wants first. ``reproduce(run)``, where given, is the command line that trains
-    that run again; it fills the command column of runs.csv, one row per run. Where runs
-    of a strategy vary one setting, the sensitivity section shows it; with
-    ``coverage_steps`` > 0 it adds the state coverage of the strategy alone at each value
-    (``coverage_steps`` steps on each of ``coverage_seeds`` seeds, ``workers`` processes
-    at once).
+    ``study``, where given, opens the report (what the study is, the figures a reader wants
+    first) and gives runs.csv each run's command. Where runs of a strategy vary one
+    setting, the sensitivity section shows it, with the state coverage of the strategy
+    alone at each value where ``paths`` hold its exploration runs (a study's coverage
+    runs, ``polyrl.experiments.study``).
 
     Raises ValueError when nothing is readable.
     """
@@ -81,9 +71,10 @@ def build_report(
     runs = distinct.runs
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    explorations = load_exploration_runs(paths)
     doc = Document("polyrl report")
-    if opening is not None:
-        opening(doc, out)
+    if study is not None:
+        write_opening(doc, out, study, found, explorations)
     by_task: dict[str, list[RunRecord]] = defaultdict(list)
     for r in runs:
         by_task[r.env].append(r)
@@ -105,18 +96,11 @@ def build_report(
         )
     for task in sorted(by_task):
         task_section(doc, task, by_task[task], out)
-    coverage, units = (
-        strategy_coverage(by_task, coverage_steps, coverage_seeds, workers)
-        if coverage_steps > 0
-        else ({}, {})
-    )
-    sensitivity_section(
-        doc, by_task, out, coverage, units,
-        coverage_note=f"{coverage_steps} steps on each of {coverage_seeds} seeds",
-    )  # fmt: skip
+    coverage, units, note = strategy_coverage(by_task, explorations)
+    sensitivity_section(doc, by_task, out, coverage, units, coverage_note=note)
     against_best = suite_aggregate_section(doc, by_task, out)
     _paper_section(doc, by_task, out)
-    _runs_table(doc, by_task, out, reproduce)
+    _runs_table(doc, by_task, out, study.commands if study is not None else None)
     _set_aside_runs(doc, skipped, distinct)
     atomic.write_text(out / "report.md", doc.markdown(out))
     atomic.write_text(out / "report.html", doc.html())
@@ -163,11 +147,11 @@ def _runs_table(
     doc: Document,
     by_task: dict[str, list[RunRecord]],
     out: Path,
-    reproduce: Callable[[RunRecord], str] | None,
+    commands: dict[str, str] | None,
 ) -> None:
     rows = [
         [task, label, r.seed, r.final_return, r.max_return, r.budget, r.path.name,
-         reproduce(r) if reproduce is not None else ""]
+         (commands or {}).get(r.path.name, "")]
         for task in sorted(by_task)
         for label, rs in sorted(group_by_method(by_task[task]).items())
         for r in sorted(rs, key=lambda r: r.seed)
@@ -177,7 +161,7 @@ def _runs_table(
         ["task", "method", "seed", "final_return", "max_return", "env_steps", "run", "command"],
         rows,
     )
-    where = " and the command that trains it again" if reproduce is not None else ""
+    where = " and the command that trains it again" if commands is not None else ""
     doc.paragraph(f"Every run, its final and best evaluation return{where}: runs.csv.")
 
 

@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from polyrl.reporting.exploration_runs import is_exploration_run
+from polyrl.reporting.run_dirs import find_run_dirs
 from polyrl.reporting.run_identity import results_digest, run_id
 from polyrl.training.run_dir import ACCOUNTING_COLUMNS, RunDirectory
 
@@ -73,28 +75,9 @@ class RunRecord:
         return self._exploration
 
 
-def find_run_dirs(paths: list[Path]) -> list[Path]:
-    """Run directories named directly, or found under sweep directories' ``runs/``.
-
-    Each directory comes once, at its first mention, however often it is reached.
-    """
-    found: list[Path] = []
-    for p in paths:
-        p = Path(p)
-        if (p / "config.json").exists() or (p / "status.json").exists():
-            found.append(p)
-        elif (p / "runs").is_dir():
-            found.extend(sorted(d for d in (p / "runs").iterdir() if d.is_dir()))
-        elif p.is_dir():
-            found.extend(sorted(d for d in p.iterdir() if (d / "status.json").exists()))
-    first: dict[Path, Path] = {}
-    for d in found:
-        first.setdefault(d.resolve(), d)
-    return list(first.values())
-
-
 def load_runs(paths: list[Path]) -> tuple[list[RunRecord], list[tuple[Path, str]]]:
-    """Completed runs under ``paths``, and (path, reason) for each one skipped.
+    """Completed training runs under ``paths``, and (path, reason) for each one skipped;
+    pure-exploration runs are not training runs (``exploration_runs`` reads them).
 
     Raises:
         ValueError: when no path exists, or nothing readable was found.
@@ -104,6 +87,8 @@ def load_runs(paths: list[Path]) -> tuple[list[RunRecord], list[tuple[Path, str]
         raise ValueError(f"no such run or sweep directory: {', '.join(missing)}")
     runs, skipped = [], []
     for d in find_run_dirs(paths):
+        if is_exploration_run(d):  # a strategy alone, read by the coverage sections
+            continue
         record, reason = _read_run(d)
         if record is None:
             skipped.append((d, reason))

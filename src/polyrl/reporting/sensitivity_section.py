@@ -14,9 +14,7 @@ same number of values for every strategy make an equal tuning budget.
 from __future__ import annotations
 
 import math
-import multiprocessing
 from collections import defaultdict
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,7 +25,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from polyrl.reporting.coverage_section import coverage_measure
 from polyrl.reporting.document import Document
+from polyrl.reporting.exploration_runs import ExplorationRecord, params_key
 from polyrl.reporting.methods import setting_items
 from polyrl.reporting.outputs import save, write_csv
 from polyrl.reporting.run_records import RunRecord
@@ -132,54 +132,36 @@ def choose(points: list[SensitivityPoint], default: float | None) -> float:
 
 
 def strategy_coverage(
-    by_task: dict[str, list[RunRecord]], steps: int, seeds: int, workers: int = 1
-) -> tuple[dict[tuple[str, str, float], float], dict[str, str]]:
-    """The state coverage of each sensitivity point's strategy alone (pure exploration,
-    ``steps`` steps on each of seeds 0 .. seeds-1, ``polyrl.experiments.coverage_study``),
-    mean over the seeds; a warm-up's points are not measured. ``workers`` processes walk
-    the traces at once (each trace is one core's work).
+    by_task: dict[str, list[RunRecord]], explorations: list[ExplorationRecord]
+) -> tuple[dict[tuple[str, str, float], float], dict[str, str], str]:
+    """The state coverage of each sensitivity point's strategy alone: the mean over the
+    seeds of the exploration runs (``polyrl.experiments.study``'s coverage runs) with that
+    point's task, strategy and parameters; a point without them is not measured.
 
     Returns:
-        (task, method, value) -> mean coverage, and task -> the coverage's unit.
+        (task, method, value) -> mean coverage, task -> the coverage's unit, and a note
+        of what was measured (steps and seeds).
     """
-    keys: list[tuple[str, str, float]] = []  # the point of each job
-    jobs: list[tuple[str, str, dict, int, int]] = []
+    by_setting: dict[tuple[str, str, str], list[ExplorationRecord]] = defaultdict(list)
+    for e in explorations:
+        by_setting[e.setting].append(e)
+    measured, units, budgets = {}, {}, set()
     for c in sensitivities(by_task):
         for p in c.points:
             run = next(
                 r for r in by_task[c.task]
                 if _method(r) == c.method and float(setting_items(r)[c.setting]) == p.value
             )  # fmt: skip
-            if run.explorer == "warmup":
-                continue
             params = {k: v for k, v in run.config.get("explorer", {}).items() if k != "name"}
-            for seed in range(seeds):
-                keys.append((c.task, c.method, p.value))
-                jobs.append((c.task, run.explorer, params, steps, seed))
-    if workers > 1 and len(jobs) > 1:
-        # spawn, not fork: the report's process may hold threads (JAX, plotting).
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=context) as pool:
-            results = list(pool.map(_trace_coverage, jobs))
-    else:
-        results = [_trace_coverage(job) for job in jobs]
-    values: dict[tuple[str, str, float], list[float]] = defaultdict(list)
-    units = {}
-    for key, (value, unit) in zip(keys, results, strict=True):
-        values[key].append(value)
-        units[key[0]] = unit
-    measured = {key: float(np.mean(v)) for key, v in values.items()}
-    return measured, units
-
-
-def _trace_coverage(job: tuple[str, str, dict, int, int]) -> tuple[float, str]:
-    """(coverage, its unit) of one trace of a strategy alone: (task, strategy, its
-    parameters, steps, seed)."""
-    from polyrl.experiments.coverage_study import exploration_trace
-    from polyrl.reporting.coverage_section import coverage_measure
-
-    task, explorer, params, steps, seed = job
-    return coverage_measure(task, exploration_trace(task, explorer, params, steps, seed).positions)
+            found = by_setting.get((c.task, run.explorer, params_key(params)), [])
+            if not found:
+                continue
+            values = [coverage_measure(c.task, e.trace.positions) for e in found]
+            measured[(c.task, c.method, p.value)] = float(np.mean([v for v, _ in values]))
+            units[c.task] = values[0][1]
+            budgets.add((found[0].steps, len(found)))
+    note = "; ".join(f"{steps} steps on each of {seeds} seeds" for steps, seeds in sorted(budgets))
+    return measured, units, note
 
 
 def sensitivity_section(

@@ -48,7 +48,9 @@ class ExploreConfig:
         check_env(self.env, self.env_kwargs)
 
     @classmethod
-    def make(cls, explorer: str, params: dict[str, Any] | None = None, **values: Any) -> ExploreConfig:
+    def make(
+        cls, explorer: str, params: dict[str, Any] | None = None, **values: Any
+    ) -> ExploreConfig:
         """The config of strategy ``explorer`` with its ``params`` validated."""
         return cls(explorer=explorer, params=make_params(explorer, **(params or {})), **values)
 

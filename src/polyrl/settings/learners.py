@@ -16,7 +16,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from polyrl.agents.config import REFERENCE_RANDOM_STEPS, learner_names as jax_learner_names
+from polyrl.agents.config import REFERENCE_RANDOM_STEPS
+from polyrl.agents.config import learner_names as jax_learner_names
 from polyrl.checks import require_choice
 
 JAX = "jax"  # the family of polyrl's own learners

@@ -8,7 +8,8 @@ import dataclasses
 from functools import cache
 from typing import Any
 
-from polyrl.agents.config import config_for, learner_names as jax_learner_names
+from polyrl.agents.config import config_for
+from polyrl.agents.config import learner_names as jax_learner_names
 from polyrl.explore import explorer_names
 from polyrl.explore.base import params_class
 from polyrl.explore.params import defaults, help_line

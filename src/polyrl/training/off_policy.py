@@ -68,7 +68,9 @@ def init(config: TrainConfig, spec: AgentSpec, streams: Streams) -> OffPolicySta
         explorer=explorer,
         replay=CountedBuffer.empty(loop.buffer_size, spec.obs_dim, spec.action_dim),
         block=TransitionBlock(loop.train_every, spec.obs_dim, spec.action_dim),
-        random_actions=make_strategy("uniform", make_params("uniform"), spec, streams.generator("random_actions")),
+        random_actions=make_strategy(
+            "uniform", make_params("uniform"), spec, streams.generator("random_actions")
+        ),
     )
 
 

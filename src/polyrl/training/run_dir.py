@@ -33,8 +33,8 @@ from typing import Any
 import numpy as np
 
 from polyrl import atomic
-from polyrl.version import __version__
 from polyrl.training.tensorboard_events import TensorBoardEvents
+from polyrl.version import __version__
 
 CONFIG, METRICS, EXPLORATION, CHECKPOINT, STATUS = (
     "config.json",

@@ -37,10 +37,10 @@ from tqdm import tqdm
 from polyrl import replay
 from polyrl.agents import Learner
 from polyrl.agents.policy_file import RUN_POLICIES, save_policy
+from polyrl.settings import TrainConfig
 from polyrl.training import checkpoint
 from polyrl.training.accounting import accounting, count_updates
 from polyrl.training.compile_clock import compile_seconds
-from polyrl.settings import TrainConfig
 from polyrl.training.divergence import check_metrics
 from polyrl.training.evaluation import Evaluator
 from polyrl.training.interruption import StopRequest

@@ -1,0 +1,82 @@
+"""Reading pure-exploration runs back (``polyrl explore``; a study's coverage runs): one
+strategy alone on one task, for the report's state-coverage sections."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from polyrl.explore.trace import ExplorationTrace
+from polyrl.reporting.run_dirs import find_run_dirs
+from polyrl.settings.explore_config import EXPLORE_COMMAND
+from polyrl.training.run_dir import RunDirectory
+
+
+@dataclass(frozen=True)
+class ExplorationRecord:
+    """One completed pure-exploration run.
+
+    Attributes:
+        path: its run directory.
+        env, explorer: the task and the strategy.
+        params: the strategy's parameters, as its config.json holds them.
+        steps, seed: how many env steps it took, on which run seed's streams.
+        trace: what the env saw.
+    """
+
+    path: Path
+    env: str
+    explorer: str
+    params: dict[str, Any]
+    steps: int
+    seed: int
+    trace: ExplorationTrace
+
+    @property
+    def setting(self) -> tuple[str, str, str]:
+        """(task, strategy, its parameters as canonical JSON): what it measured, so that
+        the seeds of one setting are found together and matched to training runs."""
+        return self.env, self.explorer, params_key(self.params)
+
+
+def params_key(params: dict[str, Any]) -> str:
+    """A strategy's parameters as canonical JSON, to match settings by."""
+    return json.dumps(params, sort_keys=True)
+
+
+def is_exploration_run(path: Path) -> bool:
+    """Whether ``path`` holds a pure-exploration run (not a training run)."""
+    try:
+        config = json.loads((path / "config.json").read_text(encoding="utf-8"))["config"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return False
+    return isinstance(config, dict) and config.get("command") == EXPLORE_COMMAND
+
+
+def read_exploration_run(path: Path) -> ExplorationRecord | None:
+    """The completed exploration run in ``path``; None where it has not completed."""
+    run_dir = RunDirectory(path)
+    try:
+        status = run_dir.status() or {}
+    except ValueError:
+        return None
+    if status.get("state") != "completed":
+        return None
+    config = run_dir.read_config()
+    data = run_dir.read_exploration()
+    trace = ExplorationTrace(
+        data["actions"], data["states"], data["positions"], data["episode_start"]
+    )
+    return ExplorationRecord(
+        path, config["env"], config["explorer"], dict(config.get("explorer_params", {})),
+        int(config["steps"]), int(config.get("seed", 0)), trace,
+    )  # fmt: skip
+
+
+def load_exploration_runs(paths: list[Path]) -> list[ExplorationRecord]:
+    """The completed pure-exploration runs under ``paths`` (run or sweep directories), in
+    the order ``find_run_dirs`` finds them."""
+    found = (read_exploration_run(d) for d in find_run_dirs(paths) if is_exploration_run(d))
+    return [record for record in found if record is not None]
