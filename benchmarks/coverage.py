@@ -24,16 +24,15 @@ import sys
 import time
 from pathlib import Path
 
-import gymnasium
 import numpy as np
 from tqdm import tqdm
 
 from _machine import describe
 from polyrl import atomic
 from polyrl.envs import MAZE_ID
-from polyrl.experiments.coverage_study import exploration_trace
 from polyrl.explore import explorer_names
-from polyrl.explore.trace import summarise
+from polyrl.settings.explore_config import ExploreConfig
+from polyrl.training.exploration_run import explore_alone
 
 TASKS = ("Swimmer-v5", "Hopper-v5", MAZE_ID)
 # The warm-up strategy is another strategy for its first steps and the policy after;
@@ -47,11 +46,8 @@ DOCS = Path(__file__).resolve().parent.parent / "docs" / "benchmarks.md"
 
 
 def measure(env_id: str, strategy: str, steps: int, seed: int) -> dict[str, float]:
-    trace = exploration_trace(env_id, strategy, {}, steps, seed)
-    env = gymnasium.make(env_id)
-    low, high = env.action_space.low, env.action_space.high
-    env.close()
-    return summarise(trace, low, high, cell=CELL)
+    config = ExploreConfig.make(strategy, env=env_id, steps=steps, seed=seed, state_cell=CELL)
+    return explore_alone(config).summary
 
 
 def table(results: dict[tuple[str, str], list[dict[str, float]]]) -> str:

@@ -35,6 +35,7 @@ ratios.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import shutil
@@ -90,7 +91,7 @@ def baseline_job(config: TrainConfig, library: str, out: Path) -> dict:
         "env": loop.env,
         "agent": loop.agent,
         "explorer": loop.explorer,
-        "explorer_params": config.explorer,
+        "explorer_params": dataclasses.asdict(config.explorer),
         "seed": loop.seed,
         "steps": loop.steps,
         "buffer_size": loop.buffer_size,

@@ -13,8 +13,7 @@ import pytest
 
 import polyrl
 from polyrl.cli.main import main
-from polyrl.training import RunDirectory, checkpoint
-from polyrl.training.run_dir import CHECKPOINT
+from polyrl.training import RunDirectory
 
 TINY = {
     "preset": "fast", "steps": 1200, "seed": 0, "learning_starts": 300, "eval_every": 400,
@@ -62,20 +61,12 @@ def test_the_final_policy_file_acts_bitwise_as_the_checkpoints_learner(tmp_path)
     )
     from_file = np.load(tmp_path / "a.npy")
     # The same actions from the learner state the checkpoint restores.
-    from polyrl.training.launch import _fresh_state
-
     from polyrl.agents import get_learner
-    from polyrl.envs.making import make_env
-    from polyrl.settings import TrainConfig
-    from polyrl.training.loops import LOOP_STATES
-    from polyrl.training.run_state import checkpoint_contents, restore_contents
+    from polyrl.training.jax_run import restore_run
 
-    config_dict = RunDirectory(out).read_config()
-    config = TrainConfig.from_dict(config_dict)
-    template = checkpoint_contents(*_fresh_state(config, make_env("Pendulum-v1")))
-    saved = checkpoint.load(out / CHECKPOINT, config_dict, template)
-    run, _ = restore_contents(saved, LOOP_STATES[config.loop.algorithm])
-    np.testing.assert_array_equal(from_file, np.asarray(get_learner("td3").act(run.learner, obs)))
+    restored = restore_run(out)
+    actions = get_learner("td3").act(restored.run.learner, obs)
+    np.testing.assert_array_equal(from_file, np.asarray(actions))
 
 
 def test_a_callback_stops_the_run_cleanly_and_resume_finishes_it(tmp_path):

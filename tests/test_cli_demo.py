@@ -14,7 +14,11 @@ def test_demo_opens_with_coverage_then_returns_for_each_strategy(tmp_path, capsy
     assert main([*argv, "--out", str(out)]) == 0
     assert f"report: {out / 'report' / 'report.html'}" in capsys.readouterr().out
     states = {s.name: s.state for s in SweepStore(out / "sweep").states()}
-    assert states == {f"{s}__ddpg__seed=0": "completed" for s in STRATEGIES}
+    # The training runs, and each strategy alone (its coverage run), on the same workers.
+    training = {f"{s}__ddpg__seed=0" for s in STRATEGIES}
+    coverage = {n for n in states if n.startswith("coverage__")}
+    assert set(states) == training | coverage and set(states.values()) == {"completed"}
+    assert len(coverage) == len(STRATEGIES)
     md = (out / "report" / "report.md").read_text()
     coverage = md.index("## polyrl/Maze2D-v0: state coverage of each strategy")
     goal = md.index("episodes that reached the goal")

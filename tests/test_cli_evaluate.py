@@ -24,7 +24,7 @@ from polyrl.agents.policy_file import save_policy
 from polyrl.cli.main import main
 from polyrl.integrations import SB3_MODEL
 from polyrl.integrations.policy_evaluation import EVALUATION_FILE
-from polyrl.integrations.sb3_baselines import AGENTS, train_sb3
+from polyrl.integrations.sb3_models import AGENTS
 from polyrl.integrations.sb3_policy import SB3Policy
 from polyrl.training.run_dir import RunDirectory
 
@@ -191,7 +191,8 @@ def test_video_renders_a_mujoco_task_offscreen(tmp_path):
     assert films_the_episode(videos / "policy-final-episode-0.mp4", length, (64, 48))
 
 
-SB3_TINY = {"learning_starts": 100, "batch_size": 32, "policy_kwargs": {"net_arch": [16, 16]}}
+# Small networks; the off-policy learners train from step 100 on, one update per step.
+SB3_TINY = {"learning_starts": 100, "random_steps": 100, "train_every": 1}
 
 
 @pytest.mark.parametrize(
@@ -201,23 +202,17 @@ SB3_TINY = {"learning_starts": 100, "batch_size": 32, "policy_kwargs": {"net_arc
         ("sb3-ddpg", SB3_TINY, "polyrl"),
         # SAC with a polyrl warm-up: the model is saved without the strategy.
         ("sb3-sac", SB3_TINY, "polyrl-2021"),
-        ("sb3-trpo", {"n_steps": 64, "batch_size": 32, "policy_kwargs": {"net_arch": [16]}}, None),
+        ("sb3-trpo", {}, None),  # on-policy: it ends on a whole rollout of 2048 steps
     ],
 )
 def test_an_sb3_runs_model_is_evaluated_as_sb3_evaluates_it(tmp_path, agent, hyperparams, explorer):
     out = tmp_path / agent
-    train_sb3(
-        agent,
-        "Pendulum-v1",
-        steps=150,
-        seed=0,
-        out=out,
-        eval_every=150,
-        eval_episodes=1,
-        hyperparams=hyperparams,
-        explorer=explorer,
-        progress=False,
-    )
+    chosen = {"explorer": explorer} if explorer else {}
+    polyrl.train(
+        "Pendulum-v1", out=out, agent=agent, preset="fast", steps=150, seed=0, eval_every=150,
+        eval_episodes=1, batch_size=32, hidden_sizes=(16, 16), progress=False, **chosen,
+        **hyperparams,
+    )  # fmt: skip
     assert (out / SB3_MODEL).is_file()
     policy = polyrl.load(out)
     assert isinstance(policy, SB3Policy) and policy.learner == agent

@@ -3,9 +3,17 @@
 from __future__ import annotations
 
 import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
 
 from polyrl.cli.main import main
 from polyrl.reporting.run_records import load_runs
+from polyrl.training.run_dir import RunDirectory
 
 TINY = [
     "--env",
@@ -66,3 +74,37 @@ def test_sb3_agent_settings_map_onto_sb3_and_refuse_what_sb3_cannot_take(tmp_pat
     assert main(["train", "--agent", "sb3-ddpg", "--env", "Pendulm-v1", "--out", str(out)]) == 2
     assert "did you mean 'Pendulum-v1'" in capsys.readouterr().err
     assert not out.exists()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_stops_an_sb3_run_as_interrupted_and_it_refuses_to_resume(tmp_path, sig):
+    out = tmp_path / "run"
+    args = [
+        "train", "--agent", "sb3-td3", "--env", "Pendulum-v1", "--preset", "fast",
+        "--steps", "100000", "--learning-starts", "100", "--random-steps", "100",
+        "--train-every", "1", "--hidden-sizes", "16,16", "--batch-size", "16",
+        "--eval-every", "50000", "--eval-episodes", "1", "--log-every", "100",
+        "--no-progress", "--out", str(out),
+    ]  # fmt: skip
+    process = subprocess.Popen(
+        [sys.executable, "-m", "polyrl.cli.main", *args],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+    )  # fmt: skip
+    deadline = time.monotonic() + 180
+    while not (out / "metrics.csv").exists():  # training has begun: SB3's loop is running
+        assert process.poll() is None, process.stderr.read().decode()
+        assert time.monotonic() < deadline, "the run never wrote a row"
+        time.sleep(0.01)
+    os.kill(process.pid, sig)
+    assert process.wait(timeout=60) == 128 + sig  # as a shell reports a process it ended
+    err = process.stderr.read().decode()
+    assert "Traceback" not in err
+    status = RunDirectory(out).status()
+    assert status["state"] == "interrupted" and status["signal"] == sig.name
+    assert 100 <= status["env_step"] < 100_000
+    assert err.strip().splitlines()[-1] == (
+        f"polyrl train: interrupted by {sig.name} at env step {status['env_step']}; it keeps "
+        f"no checkpoint: train it again with --force --out {out}"
+    )
+    assert main(["train", "--resume", str(out)]) == 2  # refused: nothing to resume from

@@ -38,7 +38,9 @@ def methods(runs):
             r.config.loop.env,
             r.config.loop.explorer,
             r.config.loop.agent,
-            r.config.explorer.get("strategy") if r.config.loop.explorer == "warmup" else None,
+            getattr(r.config.explorer, "strategy", None)
+            if r.config.loop.explorer == "warmup"
+            else None,
         )
         for r in runs
     )
@@ -73,7 +75,7 @@ def test_budgets_size_every_run_alike_and_paper_keeps_the_paper_numbers():
         (20_000, 32)
     }
     # The small budget's warm-up length reaches the warm-up strategy only.
-    warm = {r.config.explorer["steps"] for r in small.runs if r.config.loop.explorer == "warmup"}
+    warm = {r.config.explorer.steps for r in small.runs if r.config.loop.explorer == "warmup"}
     assert warm == {5_000}
     maze = load_suite("navigation", "small")
     assert {r.config.agent.hidden_sizes for r in maze.runs} == {(64, 64)}
@@ -164,7 +166,9 @@ def test_the_sensitivity_studies_try_five_values_per_strategy_on_two_disjoint_se
     values = Counter()
     for r in suite.runs:
         assert r.config.loop.agent == "ddpg"
-        values[(r.config.loop.explorer, r.config.explorer[SCALE[r.config.loop.explorer]])] += 1
+        values[
+            (r.config.loop.explorer, getattr(r.config.explorer, SCALE[r.config.loop.explorer]))
+        ] += 1
     per_strategy = Counter(strategy for strategy, _ in values)
     # The tuning study gives every strategy the same budget; the maze's studies the two
     # PolyRL forms alone.
@@ -214,15 +218,17 @@ def test_select_runs_keeps_the_named_runs_and_refuses_an_unknown_one():
 def test_small_budgets_take_values_the_tuning_study_tried_and_paper_budgets_the_defaults(name):
     tried = Counter()
     for r in load_suite("sensitivity-sparse").runs:
-        tried[(r.config.loop.explorer, r.config.explorer[SCALE[r.config.loop.explorer]])] += 1
+        tried[
+            (r.config.loop.explorer, getattr(r.config.explorer, SCALE[r.config.loop.explorer]))
+        ] += 1
     small = {}
     for r in load_suite(name, "small").runs:
         if r.config.loop.explorer in SCALE:
             small.setdefault(r.config.loop.explorer, set()).add(
-                r.config.explorer[SCALE[r.config.loop.explorer]]
+                getattr(r.config.explorer, SCALE[r.config.loop.explorer])
             )
-        elif r.config.explorer.get("strategy") == "polyrl-2021":  # SAC's PolyRL warm-up
-            assert r.config.explorer["params"]["angle_mean"] in {
+        elif getattr(r.config.explorer, "strategy", None) == "polyrl-2021":  # SAC's PolyRL warm-up
+            assert r.config.explorer.params["angle_mean"] in {
                 v for (s, v) in tried if s == "polyrl-2021"
             }
     assert set(small) == set(SCALE)
@@ -230,7 +236,7 @@ def test_small_budgets_take_values_the_tuning_study_tried_and_paper_budgets_the_
         (value,) = values  # one value per strategy, on every task and seed
         assert (strategy, value) in tried
     paper = load_suite(name, "paper")
-    b0 = {r.config.explorer["step_size"] for r in paper.runs if r.config.loop.explorer == "polyrl"}
+    b0 = {r.config.explorer.step_size for r in paper.runs if r.config.loop.explorer == "polyrl"}
     assert b0 == {0.0004}  # the paper's own
 
 
@@ -248,8 +254,8 @@ def test_a_budget_takes_its_included_settings_under_its_own_values(tmp_path, mon
     )
     (tmp_path / "mine.toml").write_text(suite)
     runs = {r.config.loop.explorer: r.config for r in load_suite("mine").runs}
-    assert runs["gaussian"].explorer["sigma"] == 0.4  # from the included file
-    assert runs["ou"].explorer["sigma"] == 0.9  # the budget's own value wins
+    assert runs["gaussian"].explorer.sigma == 0.4  # from the included file
+    assert runs["ou"].explorer.sigma == 0.9  # the budget's own value wins
     assert {c.loop.steps for c in runs.values()} == {1000}
     (tmp_path / "mine.toml").write_text(suite.replace('["shared"]', '["shard"]'))
     with pytest.raises(
@@ -268,7 +274,7 @@ def test_the_three_suites_state_the_tuned_values_once():
         text = suites.suite_path(name).read_text()
         assert 'include = ["tuned-small"]' in text and "sigma" not in text
     gaussian = {
-        r.config.explorer["sigma"]
+        r.config.explorer.sigma
         for name in ("dense", "sparse", "navigation")
         for r in load_suite(name).runs
         if r.config.loop.explorer == "gaussian"

@@ -60,7 +60,7 @@ def test_grid_expands_axes_and_skips_parameters_a_strategy_lacks(tmp_path):
     assert len(runs) == 9 and len(set(names)) == 9
     assert "Pendulum-v1__polyrl__persistence_length=0.04__seed=2" in names
     assert "Pendulum-v1__gaussian__seed=0" in names
-    lp = {r.name: r.config.explorer.get("persistence_length") for r in runs}
+    lp = {r.name: getattr(r.config.explorer, "persistence_length", None) for r in runs}
     assert lp["Pendulum-v1__polyrl__persistence_length=0.04__seed=2"] == 0.04
 
 
@@ -78,9 +78,8 @@ def test_dry_run_lists_runs_and_writes_nothing(tmp_path, capsys):
 def test_a_sweeps_runs_share_compiled_functions_and_train_as_without_them(tmp_path):
     import csv
 
-    from polyrl.training.launch import start_run
-
     from polyrl.experiments.backends import COMPILE_CACHE
+    from polyrl.launch import start_run
     from polyrl.reporting.run_identity import results_digest
     from polyrl.settings import TrainConfig
 

@@ -4,6 +4,7 @@ episode (Algorithm 1, lines 14-16)."""
 from __future__ import annotations
 
 import csv
+from dataclasses import asdict
 
 import gymnasium as gym
 import numpy as np
@@ -22,12 +23,12 @@ def test_paper_preset_is_the_papers_chain_and_polyrl_preset_corrects_it():
     paper = resolve_config(get_preset("paper"), {"loop": {"explorer": "polyrl"}}).explorer
     corrected = resolve_config(get_preset("polyrl"), {"loop": {"explorer": "polyrl"}}).explorer
     fast = resolve_config(get_preset("fast"), {"loop": {"explorer": "polyrl"}}).explorer
-    assert (paper["calibrate"], paper["boundary"]) == (False, "restart")
-    assert (corrected["calibrate"], corrected["boundary"]) == (True, "reflect")
-    assert (fast["calibrate"], fast["boundary"]) == (True, "reflect")
+    assert (paper.calibrate, paper.boundary) == (False, "restart")
+    assert (corrected.calibrate, corrected.boundary) == (True, "reflect")
+    assert (fast.calibrate, fast.boundary) == (True, "reflect")
     # Everything else of the two is the paper's.
-    assert {k: v for k, v in paper.items() if k not in ("calibrate", "boundary")} == {
-        k: v for k, v in corrected.items() if k not in ("calibrate", "boundary")
+    assert {k: v for k, v in asdict(paper).items() if k not in ("calibrate", "boundary")} == {
+        k: v for k, v in asdict(corrected).items() if k not in ("calibrate", "boundary")
     }
 
 

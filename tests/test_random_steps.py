@@ -4,16 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from polyrl.training.launch import _fresh_state
 from stable_baselines3.common.env_util import make_vec_env
 
-from polyrl.envs.making import make_env
 from polyrl.integrations.sb3_models import DDPGRandomStart
 from polyrl.launch import start_run
 from polyrl.settings import LoopConfig, get_preset, resolve_config
-from polyrl.training import checkpoint
-from polyrl.training.run_dir import CHECKPOINT
-from polyrl.training.run_state import checkpoint_contents
+from polyrl.training.jax_run import restore_run
 from polyrl.training.seeding import Streams
 
 
@@ -53,10 +49,9 @@ def test_the_first_steps_are_uniform_draws_of_their_own_stream_in_jax_and_in_sb3
     }  # fmt: skip
     config = resolve_config(get_preset("fast"), {"loop": loop})
     start_run(config, tmp_path / "jax", progress=False)
-    # The checkpoint holds the replay buffer; read into a fresh state of the config.
-    template = checkpoint_contents(*_fresh_state(config, make_env("Pendulum-v1")))
-    saved = checkpoint.load(tmp_path / "jax" / CHECKPOINT, config.to_dict(), template)
-    actions = np.asarray(saved["loop"]["replay"]["counted_buffer"]["arrays"]["action"])[:300, 0]
+    # The checkpoint holds the replay buffer.
+    replay = restore_run(tmp_path / "jax").loop.replay
+    actions = np.asarray(replay.data.action)[:300, 0]
     draws = Streams(seed).generator("random_actions").uniform(-2.0, 2.0, size=(300, 1))[:, 0]
     np.testing.assert_array_equal(actions[:random_steps], draws[:random_steps].astype(np.float32))
     # Then TD3's actor plus noise acts: not the stream's next draws.

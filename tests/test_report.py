@@ -9,10 +9,10 @@ import shutil
 import numpy as np
 import pytest
 from PIL import Image
-from polyrl.training.launch import start_run
 from scipy import stats
 
 from polyrl.cli.main import main
+from polyrl.launch import start_run
 from polyrl.settings import get_preset, resolve_config
 from polyrl.training.run_dir import RunDirectory
 

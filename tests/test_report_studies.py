@@ -9,11 +9,12 @@ import math
 
 import numpy as np
 import pytest
-from polyrl.training.launch import start_run
 from scipy import stats
 
+from polyrl.launch import start_run
 from polyrl.reporting.build import build_report
-from polyrl.reporting.sensitivity_section import SensitivityPoint, choose
+from polyrl.reporting.sensitivity_section import SensitivityPoint, tuned_value
+from polyrl.reporting.study_page import StudyPage
 from polyrl.settings import get_preset, resolve_config
 
 LOOP = {
@@ -64,7 +65,8 @@ def finals(runs_csv, task, method):
 @pytest.fixture(scope="module")
 def report(study, tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
-    built = build_report([study], out, reproduce=lambda run: f"train {run.path.name} again")
+    commands = {d.name: f"train {d.name} again" for d in study.iterdir()}
+    built = build_report([study], out, study=StudyPage("A study of two tasks.", commands=commands))
     return out, built
 
 
@@ -163,15 +165,15 @@ def point(value, final, training):
 
 def test_the_tuning_rule_breaks_ties_by_training_return_then_the_default():
     # The highest mean final return wins outright.
-    assert choose([point(0.1, 1.0, 0.0), point(0.2, 2.0, 0.0)], default=0.1) == 0.2
+    assert tuned_value([point(0.1, 1.0, 0.0), point(0.2, 2.0, 0.0)], default=0.1) == 0.2
     # Tied final returns (a sparse task nobody solved): the reward found in training.
-    assert choose([point(0.1, 0.0, 0.3), point(0.2, 0.0, 0.5)], default=0.1) == 0.2
+    assert tuned_value([point(0.1, 0.0, 0.3), point(0.2, 0.0, 0.5)], default=0.1) == 0.2
     # Tied on both: the strategy's default where it was tried, else the smallest value.
     tied = [point(0.05, 0.0, 0.0), point(0.1, 0.0, 0.0), point(0.2, 0.0, 0.0)]
-    assert choose(tied, default=0.1) == 0.1
-    assert choose(tied, default=0.3) == 0.05
+    assert tuned_value(tied, default=0.1) == 0.1
+    assert tuned_value(tied, default=0.3) == 0.05
     # No training episode ended (nan) ranks below any that did.
-    assert choose([point(0.1, 0.0, math.nan), point(0.2, 0.0, 0.0)], default=0.1) == 0.2
+    assert tuned_value([point(0.1, 0.0, math.nan), point(0.2, 0.0, 0.0)], default=0.1) == 0.2
 
 
 def test_a_run_record_counts_the_training_episodes_that_ended(study):
@@ -187,15 +189,21 @@ def test_a_run_record_counts_the_training_episodes_that_ended(study):
         assert record.training_episodes == (1 if record.env == "Pendulum-v1" else 0)
 
 
-def test_the_strategy_alone_coverage_is_the_same_walked_by_two_processes(tmp_path):
+def test_a_studys_coverage_runs_on_the_workers_measure_each_strategy_walked_alone(tmp_path):
     from collections import defaultdict
 
-    from polyrl.experiments.coverage_study import exploration_trace
+    from polyrl.experiments.grid import RunPoint
+    from polyrl.experiments.runner import Execution
+    from polyrl.experiments.study import run_study
     from polyrl.reporting.coverage_section import coverage_measure
+    from polyrl.reporting.exploration_runs import load_exploration_runs
     from polyrl.reporting.run_records import load_runs
     from polyrl.reporting.sensitivity_section import strategy_coverage
+    from polyrl.settings.explore_config import ExploreConfig
+    from polyrl.training.exploration_run import explore_alone
 
     task = "polyrl/Maze2D-v0"  # a task whose position the coverage measure reads
+    runs = []
     for sigma in SIGMAS:
         layers = {
             "loop": {**LOOP, "env": task, "explorer": "gaussian", "seed": 0},
@@ -203,24 +211,24 @@ def test_the_strategy_alone_coverage_is_the_same_walked_by_two_processes(tmp_pat
             "explorer": {"sigma": sigma},
         }
         config = resolve_config(get_preset("fast"), layers)
-        start_run(config, tmp_path / f"sigma-{sigma}", progress=False)
+        runs.append(RunPoint(f"sigma-{sigma}", {"explorer.sigma": sigma}, config))
+    # The two training runs and the four coverage runs (2 σ x seeds 0, 1), 2 at a time.
+    summary = run_study(runs, (300, 2), tmp_path / "study.toml", tmp_path, Execution(workers=2))
+    assert (summary.total, summary.completed, summary.failed) == (6, 6, 0)
     by_task = defaultdict(list)
     for record in load_runs([tmp_path])[0]:
         by_task[record.env].append(record)
-    serial, units = strategy_coverage(by_task, 300, 2)
-    parallel, _ = strategy_coverage(by_task, 300, 2, workers=2)
-    assert parallel == serial
+    assert len(by_task[task]) == 2  # the coverage runs are no training runs
+    measured, units, note = strategy_coverage(by_task, load_exploration_runs([tmp_path]))
     # One point per σ, each the mean over seeds 0 and 1 of the strategy walking alone.
-    assert sorted(value for _, _, value in serial) == sorted(SIGMAS)
-    for (_, _, sigma), value in serial.items():
-        direct = [
-            coverage_measure(
-                task, exploration_trace(task, "gaussian", {"sigma": sigma}, 300, s).positions
-            )[0]
-            for s in (0, 1)
-        ]
-        assert value == pytest.approx(np.mean(direct))
-    assert list(units) == [task]
+    assert sorted(value for _, _, value in measured) == sorted(SIGMAS)
+    for (_, _, sigma), value in measured.items():
+        direct = []
+        for seed in (0, 1):
+            walk = ExploreConfig.make("gaussian", {"sigma": sigma}, env=task, steps=300, seed=seed)
+            direct.append(coverage_measure(task, explore_alone(walk).trace.positions)[0])
+        assert value == np.mean(direct)  # the same walks, bit for bit
+    assert list(units) == [task] and note == "300 steps on each of 2 seeds"
 
 
 def test_a_polyrl_form_also_meets_the_best_baseline_on_its_own_learner(tmp_path):

@@ -1,4 +1,5 @@
-"""train_sb3: real SB3 learners on tiny budgets write polyrl's run directory."""
+"""SB3 baseline runs: real SB3 learners on tiny budgets, started through polyrl's one run
+entry from the same settings as a JAX run, write polyrl's run directory."""
 
 from __future__ import annotations
 
@@ -6,14 +7,21 @@ import csv
 
 import numpy as np
 import pytest
-from polyrl.training.external_learners import DEFAULT_EXPLORERS
 from stable_baselines3.common.env_util import make_vec_env
 
+import polyrl
 from polyrl.explore import make_explorer
-from polyrl.integrations.sb3_baselines import SACWithWarmup, train_sb3
+from polyrl.integrations.sb3_learners import SB3_LEARNERS
+from polyrl.integrations.sb3_models import SACWithWarmup
 from polyrl.training.run_dir import METRICS_COLUMNS, RunDirectory
 
-TINY = {"learning_starts": 100, "batch_size": 32, "policy_kwargs": {"net_arch": [16, 16]}}
+# Small networks and budgets, every interval evaluated; off-policy learners train from
+# step 100 on and act uniformly until then (random_steps), one update per step.
+COMMON = {
+    "preset": "fast", "steps": 400, "seed": 0, "eval_every": 200, "eval_episodes": 1,
+    "log_every": 200, "batch_size": 32, "hidden_sizes": (16, 16), "progress": False,
+}  # fmt: skip
+OFF_POLICY = {"learning_starts": 100, "random_steps": 100, "train_every": 1}
 
 
 def _rows(out):
@@ -24,45 +32,37 @@ def _rows(out):
 
 
 @pytest.mark.parametrize(
-    ("agent", "hyperparams", "explorer"),
+    ("agent", "settings", "explorer"),
     [
-        ("sb3-td3", TINY, "polyrl"),
-        ("sb3-ddpg", TINY, None),
-        ("sb3-sac", {**TINY, "learning_starts": 250}, "polyrl-2021"),
-        ("sb3-trpo", {"n_steps": 128, "batch_size": 64, "policy_kwargs": {"net_arch": [16]}}, None),
+        ("sb3-td3", OFF_POLICY, "polyrl"),
+        ("sb3-ddpg", OFF_POLICY, None),
+        ("sb3-sac", {**OFF_POLICY, "learning_starts": 250, "random_steps": 250}, "polyrl-2021"),
+        ("sb3-trpo", {}, None),  # on-policy: none of the off-policy loop's settings
     ],
 )
-def test_each_learner_writes_config_metrics_and_status(tmp_path, agent, hyperparams, explorer):
+def test_each_learner_writes_config_metrics_and_status(tmp_path, agent, settings, explorer):
     out = tmp_path / agent
-    train_sb3(
-        agent,
-        "Pendulum-v1",
-        steps=400,
-        seed=0,
-        out=out,
-        eval_every=200,
-        eval_episodes=1,
-        hyperparams=hyperparams,
-        explorer=explorer,
-    )
+    chosen = {"explorer": explorer} if explorer else {}
+    polyrl.train("Pendulum-v1", out=out, agent=agent, **chosen, **COMMON, **settings)
     run = RunDirectory(out)
     config = run.read_config()
     loop = config["loop"]
     assert loop["agent"] == agent and loop["env"] == "Pendulum-v1" and loop["seed"] == 0
-    assert loop["explorer"] == (explorer or DEFAULT_EXPLORERS[agent])
-    assert config["agent"]["batch_size"] == hyperparams["batch_size"]
+    assert loop["explorer"] == (explorer or SB3_LEARNERS[agent].default_explorer)
+    assert config["agent"]["batch_size"] == 32
+    assert config["stable_baselines3_kwargs"]["policy_kwargs"] == {"net_arch": [16, 16]}
     rows = _rows(out)
-    # One row per evaluation interval, the last at the end: TRPO collects whole rollouts
-    # of 128 steps, so it ends at 512.
-    expected = [200, 512] if agent == "sb3-trpo" else [200, 400]
+    # One row per interval, the last at the end: TRPO collects whole rollouts of SB3's
+    # 2048 steps, so it ends there.
+    expected = [200, 2048] if agent == "sb3-trpo" else [200, 400]
     assert [int(r["env_step"]) for r in rows] == expected
-    # SB3's own rule without random_steps: uniform actions for learning_starts steps.
-    warm = 0 if agent == "sb3-trpo" else hyperparams["learning_starts"]
+    warm = settings.get("random_steps", 0)
     assert [r["phase"] for r in rows] == ["random" if s <= warm else "train" for s in expected]
     assert all(float(r["eval_return"]) < 0 for r in rows)
     # Pendulum episodes last 200 steps: each interval of 200 ends one.
     assert all(float(r["train_return"]) < 0 for r in rows[:2])
-    assert [int(r["episode"]) for r in rows[:2]] == [1, 2]
+    assert int(rows[0]["episode"]) == 1
+    assert int(rows[1]["episode"]) == expected[1] // 200
     for row in rows:
         for col in ("eval_return", "train_return", "critic_loss", "actor_loss", "sps"):
             assert row[col] == "" or np.isfinite(float(row[col]))
@@ -99,73 +99,48 @@ def test_sac_warmup_actions_come_from_the_explorer():
 
 def test_sac_run_records_its_warmup(tmp_path):
     out = tmp_path / "sac"
-    train_sb3(
-        "sb3-sac",
-        "Pendulum-v1",
-        steps=120,
-        seed=3,
-        out=out,
-        eval_every=120,
-        eval_episodes=1,
-        hyperparams={**TINY, "learning_starts": 120},
-        explorer="uniform",
-    )
+    settings = {**COMMON, **OFF_POLICY, "steps": 120, "eval_every": 120, "log_every": 120}
+    settings.update(learning_starts=120, random_steps=120, seed=3)
+    polyrl.train("Pendulum-v1", out=out, agent="sb3-sac", explorer="uniform", **settings)
     exploration = RunDirectory(out).read_config()["exploration"]
     assert exploration.startswith("warm-up: uniform") and "first 120 steps" in exploration
 
 
 def test_same_seed_same_metrics(tmp_path):
+    settings = {**COMMON, **OFF_POLICY, "steps": 250, "eval_every": 250, "seed": 5}
     for name in ("a", "b"):
-        train_sb3(
-            "sb3-td3",
-            "Pendulum-v1",
-            steps=250,
-            seed=5,
-            out=tmp_path / name,
-            eval_every=250,
-            eval_episodes=1,
-            hyperparams=TINY,
-        )
+        polyrl.train("Pendulum-v1", out=tmp_path / name, agent="sb3-td3", **settings)
     a, b = _rows(tmp_path / "a"), _rows(tmp_path / "b")
     cols = ("env_step", "phase", "eval_return", "train_return", "critic_loss")
     assert [[r[c] for c in cols] for r in a] == [[r[c] for c in cols] for r in b]
 
 
 @pytest.mark.parametrize(
-    ("kwargs", "message"),
+    ("settings", "message"),
     [
         ({"agent": "sb3-td4"}, "did you mean 'sb3-td3'"),
-        ({"hyperparams": {"learning_rat": 1e-3}}, "did you mean 'learning_rate'"),
+        ({"actor_lr": 1e-3, "critic_lr": 3e-4}, "one learning rate"),
         ({"agent": "sb3-trpo", "explorer": "polyrl"}, "takes no explorer"),
+        ({"agent": "sb3-trpo", "learning_starts": 10}, "sb3-trpo cannot take these settings"),
         ({"explorer": "polyrll"}, "did you mean 'polyrl'"),
         ({"steps": 0}, "steps must be an integer >= 1"),
         ({"eval_every": 0}, "eval_every must be an integer >= 1"),
-        ({"env_id": "NoSuchEnv-v0"}, "unknown env 'NoSuchEnv-v0'"),
-        ({"explorer_params": {"sigma": 0.2}}, "explorer_params given without an explorer"),
+        ({"env": "NoSuchEnv-v0"}, "unknown env 'NoSuchEnv-v0'"),
+        ({"exploration_steps": 5}, "sb3-td3 cannot take these settings"),
     ],
 )
-def test_bad_input_is_refused_before_anything_is_written(tmp_path, kwargs, message):
-    args = {
-        "agent": "sb3-td3",
-        "env_id": "Pendulum-v1",
-        "steps": 100,
-        "seed": 0,
-        "out": tmp_path / "never",
-        "eval_every": 50,
-        "eval_episodes": 1,
-        **kwargs,
-    }
-    agent, env_id = args.pop("agent"), args.pop("env_id")
+def test_bad_input_is_refused_before_anything_is_written(tmp_path, settings, message):
+    given = {"agent": "sb3-td3", "env": "Pendulum-v1", **COMMON, "steps": 100, **settings}
     with pytest.raises(ValueError, match=message):
-        train_sb3(agent, env_id, **args)
+        polyrl.train(given.pop("env"), out=tmp_path / "never", **given)
     assert not (tmp_path / "never").exists()
 
 
 def test_an_existing_run_is_refused_unless_forced(tmp_path):
-    args = {"steps": 100, "seed": 0, "eval_every": 100, "eval_episodes": 1, "hyperparams": TINY}
-    train_sb3("sb3-td3", "Pendulum-v1", out=tmp_path / "run", **args)
+    settings = {**COMMON, **OFF_POLICY, "steps": 100, "eval_every": 100}
+    polyrl.train("Pendulum-v1", out=tmp_path / "run", agent="sb3-td3", **settings)
     before = (tmp_path / "run" / "metrics.csv").read_text()
-    with pytest.raises(ValueError, match="holds a run already"):
-        train_sb3("sb3-td3", "Pendulum-v1", out=tmp_path / "run", **args)
+    with pytest.raises(ValueError, match="holds a completed run"):
+        polyrl.train("Pendulum-v1", out=tmp_path / "run", agent="sb3-td3", **settings)
     assert (tmp_path / "run" / "metrics.csv").read_text() == before
-    train_sb3("sb3-td3", "Pendulum-v1", out=tmp_path / "run", force=True, **args)
+    polyrl.train("Pendulum-v1", out=tmp_path / "run", agent="sb3-td3", force=True, **settings)

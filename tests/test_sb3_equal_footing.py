@@ -7,14 +7,12 @@ import json
 
 import numpy as np
 import pytest
-from polyrl.training.external_learners import SB3_TWINS
 
 import polyrl
 from polyrl.cli.main import main
 from polyrl.envs.making import make_env
 from polyrl.experiments.grid import expand
 from polyrl.experiments.sweep_file import load_sweep
-from polyrl.integrations import SB3_AGENTS
 from polyrl.integrations.sb3_models import AGENTS
 from polyrl.training.evaluation import Evaluator
 from polyrl.training.seeding import Streams
@@ -103,10 +101,6 @@ def test_both_runs_evaluate_at_the_same_steps_on_the_same_episodes(both):
         assert float(returns.mean()) == pytest.approx(float(rows[-1]["eval_return"]), rel=1e-5)
 
 
-def test_sb3_names_match_their_twins():
-    assert tuple(SB3_TWINS) == SB3_AGENTS
-
-
 @pytest.mark.parametrize(
     ("extra", "message"),
     [
@@ -114,7 +108,7 @@ def test_sb3_names_match_their_twins():
         (["--exploration-steps", "50"], "exploration_steps (--exploration-steps): Algorithm 1"),
         (["--agent", "sb3-trpo", "--explorer", "polyrl"], "sb3-trpo explores through its own"),
         (["--agent", "sb3-trpo", "--tau", "0.1"], "tau (--tau): TRPO is on-policy"),
-        (["--agent", "sb3-ddpg", "--algorithm", "polyrl-ddpg"], "algorithm (--algorithm)"),
+        (["--agent", "sb3-ddpg", "--algorithm", "polyrl-ddpg"], "algorithm must be off-policy"),
     ],
 )
 def test_what_sb3_cannot_take_is_refused_and_nothing_written(tmp_path, capsys, extra, message):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import asdict
 
 import pytest
 
@@ -20,7 +21,7 @@ def test_paper_preset_holds_every_number_of_the_paper() -> None:
     assert agent.gamma == 0.99
     # Where the paper is silent: the DDPG paper's networks and soft update rate.
     assert agent.hidden_sizes == (400, 300) and agent.tau == 0.001
-    assert (chain["persistence_length"], chain["step_size"]) == (0.08, 0.0004)
+    assert (chain.persistence_length, chain.step_size) == (0.08, 0.0004)
 
 
 def test_preset_is_overridden_by_file_which_is_overridden_by_command_line(tmp_path) -> None:
@@ -38,9 +39,9 @@ def test_preset_is_overridden_by_file_which_is_overridden_by_command_line(tmp_pa
 
 def test_preset_explorer_values_apply_per_strategy() -> None:
     gaussian = resolve_config(get_preset("paper"), given={"loop": {"explorer": "gaussian"}})
-    assert gaussian.explorer == {"sigma": 0.1}
+    assert asdict(gaussian.explorer) == {"sigma": 0.1}
     ou = resolve_config(get_preset("paper"), given={"loop": {"explorer": "ou"}})
-    assert "persistence_length" not in ou.explorer
+    assert "persistence_length" not in asdict(ou.explorer)
 
 
 def test_config_round_trips_through_its_dict() -> None:

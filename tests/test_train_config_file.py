@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import re
+from dataclasses import asdict
 from pathlib import Path
 
 import pytest
@@ -44,7 +45,7 @@ def _resolved(tmp_path: Path, text: str):
 def test_the_tables_name_the_learner_and_the_strategy(tmp_path) -> None:
     config = _resolved(tmp_path, TABLES)
     assert (config.loop.agent, config.loop.explorer) == ("td3", "gaussian")
-    assert config.agent.actor_lr == 0.002 and config.explorer == {"sigma": 0.3}
+    assert config.agent.actor_lr == 0.002 and asdict(config.explorer) == {"sigma": 0.3}
 
 
 def test_names_at_the_top_level_still_read(tmp_path) -> None:
@@ -59,7 +60,7 @@ def test_inline_tables_name_them_too(tmp_path) -> None:
     text = 'agent = { name = "sac" }\nexplorer = { name = "ou", theta = 0.2 }\n'
     config = _resolved(tmp_path, text)
     assert (config.loop.agent, config.loop.explorer) == ("sac", "ou")
-    assert config.explorer["theta"] == 0.2
+    assert config.explorer.theta == 0.2
 
 
 @pytest.mark.parametrize(
@@ -94,7 +95,7 @@ def test_a_sweep_base_names_its_strategy_in_its_table(tmp_path) -> None:
     assert [r.name for r in runs] == ["seed=0", "seed=1"]
     for run in runs:
         assert (run.config.loop.agent, run.config.loop.explorer) == ("td3", "gaussian")
-        assert run.config.explorer == {"sigma": 0.3}
+        assert asdict(run.config.explorer) == {"sigma": 0.3}
 
 
 # Each strategy's own values, under its name, in one file.
@@ -119,13 +120,13 @@ def test_a_strategys_own_table_applies_to_it_alone(tmp_path) -> None:
         given = {"loop": {"explorer": explorer}, "explorer": cli}
         return resolve_config(get_preset("fast"), values, given).explorer
 
-    assert (resolved("gaussian")["sigma"], resolved("ou")["sigma"]) == (0.4, 0.6)
+    assert (resolved("gaussian").sigma, resolved("ou").sigma) == (0.4, 0.6)
     pink_default = resolve_config(get_preset("fast"), {"loop": {"explorer": "pink"}}).explorer
     assert resolved("pink") == pink_default  # no table of its own: the others' do not apply
-    assert resolved("ou", sigma=0.9)["sigma"] == 0.9  # the command line is the layer above
+    assert resolved("ou", sigma=0.9).sigma == 0.9  # the command line is the layer above
     # A warm-up keeps its own strategy's table of parameters, and only that one.
-    assert resolved("warmup", strategy="polyrl-2021")["params"] == {"angle_mean": 0.07}
-    assert resolved("warmup", strategy="uniform")["params"] == {}
+    assert resolved("warmup", strategy="polyrl-2021").params == {"angle_mean": 0.07}
+    assert resolved("warmup", strategy="uniform").params == {}
 
 
 def test_a_sweep_gives_each_strategy_of_its_grid_its_own_value(tmp_path) -> None:
@@ -135,9 +136,9 @@ def test_a_sweep_gives_each_strategy_of_its_grid_its_own_value(tmp_path) -> None
         "[base.explorer.gaussian]\nsigma = 0.4\n[base.explorer.pink]\nsigma = 0.3\n"
         '[grid]\nexplorer = ["gaussian", "pink", "ou"]\n'
     )
-    sigma = {r.config.loop.explorer: r.config.explorer["sigma"] for r in expand(load_sweep(path))}
+    sigma = {r.config.loop.explorer: r.config.explorer.sigma for r in expand(load_sweep(path))}
     ou_default = resolve_config(get_preset("fast"), {"loop": {"explorer": "ou"}}).explorer
-    assert sigma == {"gaussian": 0.4, "pink": 0.3, "ou": ou_default["sigma"]}
+    assert sigma == {"gaussian": 0.4, "pink": 0.3, "ou": ou_default.sigma}
 
 
 def test_the_readme_example_config_file_trains(tmp_path, capsys) -> None:

@@ -7,9 +7,9 @@ write down, in order, which step each was called at and which learner state they
 
 from __future__ import annotations
 
-import polyrl.training.launch as launch
 import pytest
 
+import polyrl.training.jax_run as launch
 from polyrl.launch import start_run
 from polyrl.settings import get_preset, resolve_config
 from polyrl.training.session import TrainingSession

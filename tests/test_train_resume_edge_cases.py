@@ -45,7 +45,7 @@ def test_resuming_a_stable_baselines3_run_is_refused_in_one_line(tmp_path, capsy
     [line] = capsys.readouterr().err.strip().splitlines()
     assert line == (
         f"polyrl train: error: --resume {str(out)!r} is a Stable-Baselines3 run (sb3-ddpg), "
-        "and SB3 runs do not resume: train it again with --force"
+        "which keeps no checkpoint and does not resume: train it again with --force"
     )
     assert _digests(out) == before
 

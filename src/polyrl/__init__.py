@@ -24,6 +24,6 @@ _register_envs()
 # that every layer that names learners knows them without importing a layer above it.
 _register_sb3_learners()
 
-from polyrl.api import load, report, resume, sweep, train  # noqa: E402  (after registering)
+from polyrl.api import benchmark, load, report, resume, sweep, train  # noqa: E402
 
-__all__ = ["__version__", "load", "report", "resume", "sweep", "train"]
+__all__ = ["__version__", "benchmark", "load", "report", "resume", "sweep", "train"]

@@ -98,9 +98,9 @@ def train_from_layers(
     callback: Callable[[Any], Any] | None = None,
 ) -> Run:
     """Train from the three layers (preset < file < given), polyrl's learners or SB3's."""
+    config = resolve_config(get_preset(preset), file_values, given)
     from polyrl.launch import start_run  # imported once the settings are valid
 
-    config = resolve_config(get_preset(preset), file_values, given)
     result = start_run(config, out, force=force, progress=progress, callback=callback)
     return Run(result.path, result.env_step, result.last_eval, result.sps)
 

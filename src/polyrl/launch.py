@@ -23,7 +23,7 @@ from typing import Any
 from polyrl.integrations.sb3_learners import SB3
 from polyrl.settings import TrainConfig
 from polyrl.settings.explore_config import ExploreConfig
-from polyrl.settings.learners import JAX
+from polyrl.settings.learners import JAX, declaration
 from polyrl.training.exploration_run import run_exploration
 from polyrl.training.lifecycle import RunResult
 from polyrl.training.run_dir import CONFIG, RunDirectory
@@ -102,10 +102,10 @@ def resume_run(out: str | Path, *, progress: bool = True, callback: Any = None) 
         config = TrainConfig.from_dict(config_dict)
         resume = FAMILIES[config.family].resume
         if resume is None:
+            library = declaration(config.loop.agent).library
             raise ValueError(
-                f"--resume {str(run_dir.path)!r} is a {config.family} run "
-                f"({config.loop.agent}), which keeps no checkpoint and does not resume: "
-                "train it again with --force"
+                f"--resume {str(run_dir.path)!r} is a {library} run ({config.loop.agent}), "
+                "which keeps no checkpoint and does not resume: train it again with --force"
             )
         if config.to_dict() != config_dict:
             raise ValueError(f"{run_dir.file(CONFIG)} does not hold a resolved config")

@@ -101,7 +101,7 @@ def sensitivities(
                     )
                 )
             default = _default(runs[0], varied)
-            out.append(Sensitivity(task, method, varied, default, points, choose(points, default)))
+            out.append(Sensitivity(task, method, varied, default, points, tuned_value(points, default)))
     return out
 
 
@@ -117,7 +117,7 @@ def varied_setting(runs: list[RunRecord]) -> str | None:
     return varying[0] if numeric else None
 
 
-def choose(points: list[SensitivityPoint], default: float | None) -> float:
+def tuned_value(points: list[SensitivityPoint], default: float | None) -> float:
     """The tuning rule (see the module docstring): the value it picks among ``points``."""
 
     def rank(p: SensitivityPoint) -> tuple[float, float]:

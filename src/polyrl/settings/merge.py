@@ -48,10 +48,10 @@ def merge_layers(
     loop: dict[str, Any] = {}
     for layer in layers:
         values = current_loop_names(layer.get("loop", {}))
-        kwargs = values.get("env_kwargs")
+        kwargs, before = values.get("env_kwargs"), loop.get("env_kwargs", {})
         loop.update(values)
-        if isinstance(kwargs, dict):  # the env's keyword arguments merge key by key
-            loop["env_kwargs"] = {**loop.get("env_kwargs", {}), **kwargs}
+        if isinstance(kwargs, dict) and isinstance(before, dict):  # merged key by key
+            loop["env_kwargs"] = {**before, **kwargs}
     given_loop = {k for layer in layers[1:] for k in current_loop_names(layer.get("loop", {}))}
     agent = {k: v for layer in layers[1:] for k, v in layer.get("agent", {}).items()}
     return MergedSettings(

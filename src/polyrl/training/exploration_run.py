@@ -2,9 +2,10 @@
 written as a training run's exploration is (``polyrl explore``; a study's coverage runs).
 
 config.json holds the ``ExploreConfig`` and the task's action box, exploration.npz the
-trace (actions, states, positions, episode starts), status.json how it ended and, once
-completed, its summary (``polyrl.explore.trace.summarise``). The run is short and keeps
-no checkpoint: interrupted, it starts over.
+trace (actions, states, positions, episode starts) and status.json its summary
+(``polyrl.explore.trace.summarise``), all written once the walk is done. The run is short
+and keeps no checkpoint: interrupted, it starts over. ``explore_alone`` is the walk
+alone, in memory (benchmarks and tests measure with it).
 """
 
 from __future__ import annotations
@@ -43,14 +44,12 @@ class ExplorationResult:
     wall_time: float
 
 
-def run_exploration(
-    config: ExploreConfig, run_dir: RunDirectory, *, force: bool = False, progress: bool = True
-) -> ExplorationResult:
-    """Drive ``config.env`` with its strategy alone for ``config.steps`` steps into
-    ``run_dir`` (refused, nothing written, where it holds a run and ``force`` is not set).
+def explore_alone(config: ExploreConfig, *, progress: bool = False) -> ExplorationResult:
+    """Drive ``config.env`` with its strategy alone for ``config.steps`` steps.
 
     The streams are those a training run of ``config.seed`` gives its strategy and its
-    episodes, so a strategy is measured exactly as it trains.
+    episodes, so a strategy is measured exactly as it trains. A task with no known 2-D
+    position is refused (ValueError) before the first step.
     """
     streams = Streams(config.seed)
     env = make_env(config.env, config.env_kwargs)
@@ -63,34 +62,40 @@ def run_exploration(
         )  # fmt: skip
         explorer.reset()
         env.reset(seed=0)
-        position_xy(env)  # refuses, before anything is written, a task with no known position
-        if run_dir.holds_run_files() and not force:
-            raise ValueError(
-                f"--out {str(run_dir.path)!r} holds a run already; choose another directory "
-                "or pass --force to overwrite it"
-            )
-        if force:
-            run_dir.clear()
-        run_dir.write_config({**config.to_dict(), "action_low": low, "action_high": high})
-        run_dir.write_status("running", env_step=0)
-        try:
-            started = time.perf_counter()
-            trace = explore_env(
-                env, explorer, config.steps, rng=streams.generator("env"), progress=progress
-            )
-            wall = time.perf_counter() - started
-        except BaseException as err:
-            run_dir.write_failure(err, env_step=0)
-            raise
+        position_xy(env)  # refuses a task with no known position
+        started = time.perf_counter()
+        trace = explore_env(
+            env, explorer, config.steps, rng=streams.generator("env"), progress=progress
+        )
+        wall = time.perf_counter() - started
     finally:
         env.close()
     summary = summarise(trace, low, high, cell=config.state_cell)
+    return ExplorationResult(trace, summary, low, high, wall)
+
+
+def run_exploration(
+    config: ExploreConfig, run_dir: RunDirectory, *, force: bool = False, progress: bool = True
+) -> ExplorationResult:
+    """``explore_alone`` into ``run_dir``: refused, nothing written, where it holds a run
+    and ``force`` is not set, or where the task or the strategy is refused."""
+    if run_dir.holds_run_files() and not force:
+        raise ValueError(
+            f"--out {str(run_dir.path)!r} holds a run already; choose another directory or "
+            "pass --force to overwrite it"
+        )
+    result = explore_alone(config, progress=progress)
+    if force:
+        run_dir.clear()
+    trace = result.trace
+    run_dir.write_config({**config.to_dict(), "action_low": result.low, "action_high": result.high})
     run_dir.write_exploration(
         actions=trace.actions, states=trace.states, positions=trace.positions,
         episode_start=trace.episode_start,
     )  # fmt: skip
     run_dir.write_status(
         "completed", env_step=config.steps, episodes=int(trace.episode_start.sum()),
-        wall_time=wall, sps=config.steps / max(wall, 1e-9), summary=summary,
+        wall_time=result.wall_time, sps=config.steps / max(result.wall_time, 1e-9),
+        summary=result.summary,
     )  # fmt: skip
-    return ExplorationResult(trace, summary, low, high, wall)
+    return result
