@@ -101,7 +101,8 @@ def sensitivities(
                     )
                 )
             default = _default(runs[0], varied)
-            out.append(Sensitivity(task, method, varied, default, points, tuned_value(points, default)))
+            chosen = tuned_value(points, default)
+            out.append(Sensitivity(task, method, varied, default, points, chosen))
     return out
 
 
