@@ -1,9 +1,11 @@
 """Where the runs of a sweep execute: a local pool of processes, or a Ray cluster.
 
-Both start the same thing for each run, ``python -m polyrl.experiments.worker DIR NAME``,
-as a child process with its thread counts set, so that a sweep of N workers on N cores
-does not oversubscribe them. Results land in the sweep directory itself, so on a cluster
-every node must see that directory at the same path (a shared filesystem).
+Both run each run in a child process of ``python -m polyrl.experiments.worker`` with its
+thread counts set, so that a sweep of N workers on N cores does not oversubscribe them:
+the local backend keeps one such process per worker alive across its runs
+(``worker_pool``), a Ray task starts one per run. Results land in the sweep directory
+itself, so on a cluster every node must see that directory at the same path (a shared
+filesystem).
 
 A local run's process has a session of its own, so that Ctrl-C in the terminal reaches
 the sweep alone; the sweep then passes one SIGINT to each run (``interrupt``), which stops
@@ -25,6 +27,7 @@ from pathlib import Path
 from typing import Protocol
 
 from polyrl.checks import require_int_at_least, unknown_name_message
+from polyrl.experiments.worker_pool import RunProcess
 
 BACKENDS = ("local", "ray")
 RAY_CONNECT_TIMEOUT_S = 10.0
@@ -110,23 +113,47 @@ class Backend(Protocol):
 
 
 class LocalBackend:
-    """A pool of ``workers`` runs at a time on this machine, one process each."""
+    """A pool of ``workers`` runs at a time on this machine: one long-lived process per
+    worker, which runs one run after another (``worker_pool.RunProcess``), so each run after
+    a worker's first pays no process start, import or compilation; a process that dies is
+    replaced for the next run."""
 
     def __init__(self, sweep_dir: Path, workers: int, threads: int) -> None:
         self.sweep_dir = str(sweep_dir)
-        self.threads = threads
-        # Threads suffice here: each only waits on its run's process.
+        self.env = worker_environment(threads, Path(sweep_dir) / COMPILE_CACHE)
+        # Threads suffice here: each only hands runs to its process and waits.
         self._pool = cf.ThreadPoolExecutor(max_workers=workers)
+        self._mine = threading.local()  # each thread's process
+        self._processes: set[RunProcess] = set()
+        self._guard = threading.Lock()
 
     def submit(self, name: str) -> cf.Future:
-        return self._pool.submit(run_worker, self.sweep_dir, name, self.threads)
+        return self._pool.submit(self._run, name)
+
+    def _run(self, name: str) -> int:
+        process = getattr(self._mine, "process", None)
+        if process is None or not process.alive:
+            process = self._mine.process = RunProcess(self.sweep_dir, self.env)
+            with self._guard:
+                self._processes.add(process)
+        return process.run(name)
 
     def interrupt(self) -> None:
         self._pool.shutdown(wait=False, cancel_futures=True)  # start no further run
-        interrupt_workers()
+        with self._guard:
+            processes = list(self._processes)
+        for process in processes:
+            process.interrupt()
+        deadline = time.monotonic() + INTERRUPT_WAIT_S
+        for process in processes:
+            process.wait(max(deadline - time.monotonic(), 0.0))
 
     def shutdown(self) -> None:
         self._pool.shutdown(wait=False, cancel_futures=True)
+        with self._guard:
+            processes, self._processes = list(self._processes), set()
+        for process in processes:
+            process.close()
 
 
 class RayBackend:

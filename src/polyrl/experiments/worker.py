@@ -1,9 +1,20 @@
-"""One run of a sweep, in its own process:
-``python -m polyrl.experiments.worker DIR NAME [PARENT_PID]``.
+"""The process that runs a sweep's runs.
 
-It takes the run's lock (so no run ever trains twice at once), then starts the run from
-the manifest's config or resumes it from its checkpoint. Whatever it raises is recorded
-in the run's status.json with the traceback, and the exit code says what happened:
+    python -m polyrl.experiments.worker DIR NAME [PARENT_PID]
+    python -m polyrl.experiments.worker --serve DIR PARENT_PID RESULTS_FD
+
+The first form runs one run and exits with its code. The second serves the runs named on
+its stdin, one a line, one after another, and writes ``NAME CODE`` to the file descriptor
+RESULTS_FD after each: a sweep's worker process stays alive across its runs, so imports
+and compiled functions are paid once per worker, not once per run (a function compiled
+for one run's shapes serves the next run with the same shapes). Each run still gets its
+own lock, seed streams, files, status and signal handling, and its output goes to its own
+``runs/NAME/worker.log``. It stops at the end of its input, or after a run a signal
+interrupted.
+
+A run takes its lock (so no run ever trains twice at once), then starts from the
+manifest's config or resumes from its checkpoint. Whatever it raises is recorded in its
+status.json with the traceback, and its code says what happened:
 
     0  completed        1  failed        3  another process holds the run
     4  interrupted (SIGINT or SIGTERM; its status says so, and a rerun resumes it)
@@ -16,6 +27,7 @@ import ctypes
 import os
 import signal
 import sys
+from pathlib import Path
 
 from polyrl.experiments.store import SweepStore
 from polyrl.training.run_dir import RunDirectory
@@ -62,7 +74,46 @@ def run_one(sweep_dir: str, name: str) -> int:
         lock.release()
 
 
+def run_logged(sweep_dir: str, name: str) -> int:
+    """``run_one``, with this process's stdout and stderr in the run's worker.log."""
+    log = Path(sweep_dir) / "runs" / name / "worker.log"
+    log.parent.mkdir(parents=True, exist_ok=True)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = os.dup(1), os.dup(2)
+    with open(log, "ab") as out:
+        os.dup2(out.fileno(), 1)
+        os.dup2(out.fileno(), 2)
+        try:
+            return run_one(sweep_dir, name)
+        finally:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            for fd, copy in zip((1, 2), saved, strict=True):
+                os.dup2(copy, fd)
+                os.close(copy)
+
+
+def serve(sweep_dir: str, results_fd: int) -> int:
+    """Run the runs named on stdin in turn, telling ``results_fd`` each one's code; stop at
+    the end of the input or after an interrupted run (the sweep is stopping)."""
+    with os.fdopen(results_fd, "w", buffering=1) as results:
+        try:
+            for line in sys.stdin:
+                name = line.strip()
+                code = run_logged(sweep_dir, name)
+                results.write(f"{name} {code}\n")
+                if code == EXIT_INTERRUPTED:
+                    return EXIT_INTERRUPTED
+        except KeyboardInterrupt:  # between runs: nothing to record
+            return EXIT_INTERRUPTED
+    return EXIT_COMPLETED
+
+
 if __name__ == "__main__":
+    if sys.argv[1] == "--serve":
+        die_with_parent(int(sys.argv[3]))
+        sys.exit(serve(sys.argv[2], int(sys.argv[4])))
     if len(sys.argv) > 3:
         die_with_parent(int(sys.argv[3]))
     sys.exit(run_one(sys.argv[1], sys.argv[2]))
