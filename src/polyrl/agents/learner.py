@@ -50,6 +50,8 @@ class Learner:
     train_critic: TrainFn
     train_in_place: TrainFn
     train_critic_in_place: TrainFn
+    # The state's fields ``act`` and ``explore`` read (the others are the learning's).
+    acting_fields: tuple[str, ...] = ("actor_params",)
 
 
 def build_learner(

@@ -20,6 +20,7 @@ from polyrl.agents import get_learner
 from polyrl.envs.making import make_env
 from polyrl.settings import TrainConfig
 from polyrl.training import checkpoint
+from polyrl.training.behaviour import behaviour_policy
 from polyrl.training.environment import agent_spec
 from polyrl.training.evaluation import Evaluator
 from polyrl.training.lifecycle import RunLifecycle, RunResult
@@ -29,7 +30,7 @@ from polyrl.training.rollout import EnvRunner
 from polyrl.training.run_dir import CHECKPOINT, RunDirectory
 from polyrl.training.run_state import RunState, checkpoint_contents, restore_contents
 from polyrl.training.seeding import Streams
-from polyrl.training.session import Callback, TrainingSession, behaviour_policy
+from polyrl.training.session import Callback, TrainingSession
 from polyrl.training.untrained import warn_if_untrained
 
 

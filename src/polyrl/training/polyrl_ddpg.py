@@ -37,11 +37,12 @@ import numpy as np
 from polyrl.agents import AgentSpec
 from polyrl.explore import Explorer, make_params
 from polyrl.settings import TrainConfig
+from polyrl.training.behaviour import Policy
 from polyrl.training.environment import agent_spec
 from polyrl.training.rollout import TransitionBlock, make_strategy
 from polyrl.training.run_state import CountedBuffer
 from polyrl.training.seeding import Streams
-from polyrl.training.session import Policy, TrainingSession
+from polyrl.training.session import TrainingSession
 
 
 @dataclass

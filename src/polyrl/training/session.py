@@ -7,8 +7,8 @@ steps, writes a metrics row every ``log_every`` steps, evaluates every ``eval_ev
 steps, draws the progress bar and checkpoints when the loop says the env is between
 episodes.
 
-The loops act with ``behaviour_policy``, one jitted call per env step, and pipeline
-acting and learning: a loop hands a finished block to ``learn_later`` and calls ``flush``
+The loops act with ``behaviour.behaviour_policy``, one jitted call per env step, and
+pipeline acting and learning: a loop hands a finished block to ``learn_later`` and calls ``flush``
 right after dispatching the next step's action, so that the block's updates run on the
 device while the host steps the env.
 
@@ -49,25 +49,6 @@ from polyrl.training.run_dir import CHECKPOINT, RunDirectory
 from polyrl.training.run_state import CountedBuffer, LoopState, RunState, checkpoint_contents
 
 TrainFn = Any  # a learner's train_in_place or train_critic_in_place
-
-# policy(learner_state, obs (obs_dim,), env_step) -> the action (action_dim,) as a
-# device array still being computed; ``np.asarray`` on it waits for it.
-Policy = Callable[[Any, np.ndarray, int], jax.Array]
-
-
-def behaviour_policy(learner: Any, key: jax.Array) -> Policy:
-    """The learner's own behaviour (``explore``: deterministic for DDPG and TD3, a sample
-    for SAC), dispatched without waiting. ``key`` is folded with the env step, so that no
-    key is split on the host and the same step always draws the same sample."""
-
-    @jax.jit
-    def device_policy(state: Any, obs: jax.Array, step: jax.Array) -> jax.Array:
-        return learner.explore(state, obs[None], jax.random.fold_in(key, step))[0]
-
-    def policy(state: Any, obs: np.ndarray, step: int) -> jax.Array:
-        return device_policy(state, obs, np.uint32(step))
-
-    return policy
 
 
 @dataclass(frozen=True)
