@@ -47,9 +47,19 @@ def _device_policy(learner: Learner) -> Callable[..., jax.Array]:
     return device_policy
 
 
+def acting_view(state: Any, acting_fields: tuple[str, ...]) -> Any:
+    """``state`` (a learner's flax struct) with only its fields ``acting_fields`` kept, the
+    other array fields None: what acting reads, and nothing a call need not be handed."""
+    dropped = {
+        f.name: None
+        for f in dataclasses.fields(state)
+        if f.metadata.get("pytree_node", True) and f.name not in acting_fields
+    }
+    return state.replace(**dropped)
+
+
 class _PolicyView:
-    """A learner state with only the fields ``acting_fields`` kept (the others None), for
-    the state last asked of it."""
+    """``acting_view`` of the state last asked of it, made once per state."""
 
     def __init__(self, acting_fields: tuple[str, ...]) -> None:
         self.acting_fields = acting_fields
@@ -58,10 +68,5 @@ class _PolicyView:
 
     def of(self, state: Any) -> Any:
         if state is not self._state:
-            dropped = {
-                f.name: None
-                for f in dataclasses.fields(state)
-                if f.metadata.get("pytree_node", True) and f.name not in self.acting_fields
-            }
-            self._state, self._view = state, state.replace(**dropped)
+            self._state, self._view = state, acting_view(state, self.acting_fields)
         return self._view

@@ -40,6 +40,7 @@ from polyrl.agents.policy_file import RUN_POLICIES, save_policy
 from polyrl.settings import TrainConfig
 from polyrl.training import checkpoint
 from polyrl.training.accounting import accounting, count_updates
+from polyrl.training.behaviour import acting_view
 from polyrl.training.compile_clock import compile_seconds
 from polyrl.training.divergence import check_metrics
 from polyrl.training.evaluation import Evaluator
@@ -254,7 +255,9 @@ class TrainingSession:
         # Updates still running asynchronously belong to training, not to the evaluation.
         jax.block_until_ready(self.run.learner)
         start, compiled = time.perf_counter(), compile_seconds()
-        returns = self.evaluator.evaluate(self.learner.act, self.run.learner, self.run.eval_rng)
+        # The actor alone is handed to each step's call (behaviour.acting_view says why).
+        actor = acting_view(self.run.learner, self.learner.acting_fields)
+        returns = self.evaluator.evaluate(self.learner.act, actor, self.run.eval_rng)
         self.run.last_eval = float(returns.mean())
         self.run_dir.tensorboard.write_evaluation(self.run.env_step, returns)
         if self.run.best_eval is None or self.run.last_eval > self.run.best_eval:
