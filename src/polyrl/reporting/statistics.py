@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from polyrl.reporting.estimators import improvement_probability, iqm
+
 BOOTSTRAP_REPS = 2000
 CONFIDENCE = 0.95
 
@@ -43,7 +45,7 @@ def aggregate(scores: np.ndarray, seed: int = 0) -> Aggregate:
     _, metrics = _rliable()
     x = np.asarray(scores, dtype=np.float64).reshape(-1, 1)
     funcs = {
-        "iqm": metrics.aggregate_iqm,
+        "iqm": iqm,  # rliable's aggregate_iqm, to the last bit (reporting.estimators)
         # rliable's aggregate_median is the median over tasks of per-task means; within
         # one task the median over runs is wanted.
         "median": np.median,
@@ -73,13 +75,12 @@ def probability_of_improvement(
     ``x`` is (n,) or (n, tasks) and ``y`` (m,) or (m, tasks); with several tasks, P is
     averaged over them and runs are resampled within each.
     """
-    _, metrics = _rliable()
     a = np.asarray(x, dtype=np.float64)
     b = np.asarray(y, dtype=np.float64)
     a, b = a.reshape(a.shape[0], -1), b.reshape(b.shape[0], -1)
     point, ci = interval_estimates(
         {"p": [a, b]},
-        metrics.probability_of_improvement,
+        improvement_probability,  # rliable's, to the last bit (reporting.estimators)
         seed,
     )
     low, high = np.ravel(ci["p"])

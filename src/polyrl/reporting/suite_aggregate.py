@@ -22,6 +22,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from polyrl.reporting.document import Document
+from polyrl.reporting.estimators import iqm
 from polyrl.reporting.methods import group_by_method, is_polyrl
 from polyrl.reporting.outputs import save, write_csv
 from polyrl.reporting.run_records import RunRecord
@@ -139,7 +140,7 @@ def _summary(s: np.ndarray) -> np.ndarray:
 
     return np.array(
         [
-            metrics.aggregate_iqm(s),
+            iqm(s),  # rliable's aggregate_iqm, to the last bit
             metrics.aggregate_median(s),
             metrics.aggregate_mean(s),
             metrics.aggregate_optimality_gap(s),
@@ -244,8 +245,11 @@ def _profile_figure(
 
 
 def _profile(s: np.ndarray) -> np.ndarray:
-    """The fraction of the (runs, tasks) scores above each threshold, (len(THRESHOLDS),)."""
-    return np.array([np.mean(s > t) for t in THRESHOLDS])
+    """The fraction of the (runs, tasks) scores above each threshold, (len(THRESHOLDS),).
+
+    Counted for all thresholds at once; a count over the size is the mean of the 0/1
+    comparisons to the last bit, whatever order they are summed in."""
+    return np.count_nonzero(s.reshape(-1, 1) > THRESHOLDS, axis=0) / s.size
 
 
 def _against_best_baseline(doc, by_task, scores, point, out, seed):
