@@ -15,16 +15,15 @@ import polyrl
 from polyrl.cli.main import main
 from polyrl.training import RunDirectory
 
-TINY = {
-    "preset": "fast", "steps": 1200, "seed": 0, "learning_starts": 300, "eval_every": 400,
-    "eval_episodes": 2, "eval_max_steps": 50, "hidden_sizes": (16, 16), "batch_size": 16,
-    "progress": False,
-}  # fmt: skip
+# Tiny runs (tests/conftest.py) of 1200 steps, evaluated on 2 episodes every 400.
+RUN = {"steps": 1200, "seed": 0, "learning_starts": 300, "eval_every": 400, "eval_episodes": 2}
 
 
-def test_train_returns_a_run_whose_agent_acts_as_the_evaluate_command_says(tmp_path, capsys):
+def test_train_returns_a_run_whose_agent_acts_as_the_evaluate_command_says(
+    tmp_path, capsys, tiny_run
+):
     out = tmp_path / "p0"
-    run = polyrl.train("Pendulum-v1", explorer="gaussian", agent="ddpg", out=out, **TINY)
+    run = tiny_run(out, explorer="gaussian", agent="ddpg", **RUN)
     assert run.env_step == 1200 and run.last_eval is not None
     agent = run.agent
     # A user's own loop: episode i resets with seed 7 + i.
@@ -45,9 +44,9 @@ def test_train_returns_a_run_whose_agent_acts_as_the_evaluate_command_says(tmp_p
     assert f"{np.mean(returns):.2f}" in capsys.readouterr().out
 
 
-def test_the_final_policy_file_acts_bitwise_as_the_checkpoints_learner(tmp_path):
+def test_the_final_policy_file_acts_bitwise_as_the_checkpoints_learner(tmp_path, tiny_run):
     out = tmp_path / "p1"
-    polyrl.train("Pendulum-v1", explorer="ou", agent="td3", out=out, **TINY)
+    tiny_run(out, explorer="ou", agent="td3", **RUN)
     obs = np.random.default_rng(0).normal(size=(5, 3)).astype(np.float32)
     # A fresh process, which has neither the checkpoint's state nor the run's buffers.
     code = (
@@ -69,7 +68,7 @@ def test_the_final_policy_file_acts_bitwise_as_the_checkpoints_learner(tmp_path)
     np.testing.assert_array_equal(from_file, np.asarray(actions))
 
 
-def test_a_callback_stops_the_run_cleanly_and_resume_finishes_it(tmp_path):
+def test_a_callback_stops_the_run_cleanly_and_resume_finishes_it(tmp_path, tiny_run):
     out = tmp_path / "p2"
     seen = []
 
@@ -81,10 +80,7 @@ def test_a_callback_stops_the_run_cleanly_and_resume_finishes_it(tmp_path):
             return False
         return None
 
-    run = polyrl.train(
-        "Pendulum-v1", explorer="gaussian", out=out, callback=stop_after_first_evaluation,
-        **TINY,
-    )  # fmt: skip
+    run = tiny_run(out, explorer="gaussian", callback=stop_after_first_evaluation, **RUN)
     assert seen[0] == ("evaluation", 400) and run.env_step < 1200
     status = RunDirectory(out).status()
     assert status["state"] == "completed"
@@ -94,36 +90,32 @@ def test_a_callback_stops_the_run_cleanly_and_resume_finishes_it(tmp_path):
     assert "stopped" not in RunDirectory(out).status()
 
 
-def test_a_bad_setting_is_refused_with_the_closest_names_and_nothing_written(tmp_path):
+def test_a_bad_setting_is_refused_with_the_closest_names_and_nothing_written(tmp_path, tiny_run):
     out = tmp_path / "p3"
     with pytest.raises(ValueError, match=r"unknown setting .*'learning_start'.*learning_starts"):
-        polyrl.train("Pendulum-v1", out=out, learning_start=10, **TINY)
+        tiny_run(out, learning_start=10, **RUN)
     with pytest.raises(ValueError, match="calibrate must be true or false, got 'no'"):
-        polyrl.train("Pendulum-v1", explorer="polyrl", out=out, calibrate="no", **TINY)
+        tiny_run(out, explorer="polyrl", calibrate="no", **RUN)
     assert not out.exists()
 
 
-def test_a_strategy_setting_named_like_a_loop_setting_takes_the_explorer_prefix(tmp_path):
+def test_a_strategy_setting_named_like_a_loop_setting_takes_the_explorer_prefix(tmp_path, tiny_run):
     out = tmp_path / "p4"
-    settings = {**TINY, "steps": 400, "eval_every": 400}
-    polyrl.train(
-        "Pendulum-v1", explorer="warmup", agent="sac", out=out, explorer_steps=100, **settings
-    )
+    settings = {**RUN, "steps": 400, "eval_every": 400}
+    tiny_run(out, explorer="warmup", agent="sac", explorer_steps=100, **settings)
     config = RunDirectory(out).read_config()
     assert config["loop"]["steps"] == 400 and config["explorer"]["steps"] == 100
 
 
-def test_sweep_and_report_from_python(tmp_path):
-    sweep_file = tmp_path / "grid.toml"
-    sweep_file.write_text(
-        'preset = "fast"\n[base]\nenv = "Pendulum-v1"\nsteps = 300\neval_every = 300\n'
-        "eval_episodes = 1\neval_max_steps = 20\nlearning_starts = 100\n"
-        "[base.agent]\nhidden_sizes = [8]\nbatch_size = 8\n"
-        '[grid]\nexplorer = ["gaussian", "ou"]\nseed = { start = 0, stop = 1 }\n'
-    )
-    summary = polyrl.sweep(sweep_file, out=tmp_path / "sweep", workers=2, progress=False)
+def test_sweep_and_report_from_python(tmp_path, sweep_file):
+    path = sweep_file(
+        'explorer = ["gaussian", "ou"]\nseed = { start = 0, stop = 1 }\n',
+        env="Pendulum-v1", eval_max_steps=20, learning_starts=100,
+        agent={"hidden_sizes": [8], "batch_size": 8},
+    )  # fmt: skip
+    summary = polyrl.sweep(path, out=tmp_path / "sweep", workers=2, progress=False)
     assert (summary.total, summary.completed, summary.failed) == (2, 2, 0)
-    again = polyrl.sweep(sweep_file, out=tmp_path / "sweep", workers=2, progress=False)
+    again = polyrl.sweep(path, out=tmp_path / "sweep", workers=2, progress=False)
     assert again.skipped == 2  # rerunning skips what is done
     built = polyrl.report(tmp_path / "sweep", out=tmp_path / "report")
     assert "gaussian" in built.markdown.read_text() and "ou" in built.markdown.read_text()

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import errno
-import json
 import math
 import os
 import resource
@@ -18,16 +17,7 @@ import pytest
 from polyrl import atomic
 
 
-def strict_json(text: str):
-    """Parse RFC 8259 JSON: NaN, Infinity and -Infinity are refused."""
-
-    def refuse(name: str):
-        raise ValueError(f"not standard JSON: {name}")
-
-    return json.loads(text, parse_constant=refuse)
-
-
-def test_write_json_writes_non_finite_floats_as_null_at_any_depth(tmp_path):
+def test_write_json_writes_non_finite_floats_as_null_at_any_depth(tmp_path, strict_json):
     path = tmp_path / "status.json"
     atomic.write_json(
         path,
@@ -85,7 +75,9 @@ def full_disk(tmp_path):
     subprocess.run(["umount", str(where)], check=True)
 
 
-def test_a_full_disk_is_a_write_error_naming_the_file_and_the_old_file_survives(full_disk):
+def test_a_full_disk_is_a_write_error_naming_the_file_and_the_old_file_survives(
+    full_disk, strict_json
+):
     path = full_disk / "status.json"
     atomic.write_json(path, {"state": "running"})
     with pytest.raises(atomic.WriteError) as caught:
@@ -97,15 +89,16 @@ def test_a_full_disk_is_a_write_error_naming_the_file_and_the_old_file_survives(
     assert sorted(p.name for p in full_disk.iterdir()) == ["status.json"]  # no temporary
 
 
+def polyrl_chain(out: Path, **kwargs) -> subprocess.CompletedProcess:
+    """``polyrl chain --steps 20000 --out OUT`` in a process of its own (``kwargs`` for
+    ``subprocess.run``): 320 KB of positions to write."""
+    cmd = [sys.executable, "-m", "polyrl.cli.main", "chain", "--steps", "20000", "--out", str(out)]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False, **kwargs)
+
+
 def test_polyrl_refuses_a_full_disk_in_one_line_naming_the_file(full_disk):
     out = full_disk / "chain"
-    res = subprocess.run(
-        [sys.executable, "-m", "polyrl.cli.main", "chain", "--steps", "20000", "--out", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
+    res = polyrl_chain(out)
     assert res.returncode == 1
     assert res.stderr.count("\n") == 1, res.stderr  # one line, no traceback
     assert res.stderr.startswith(f"polyrl chain: error: cannot write '{out}/")
@@ -123,14 +116,7 @@ def test_a_file_size_limit_is_refused_in_one_line_without_mounting(tmp_path):
     # The same failure as a full disk where no filesystem can be mounted: the kernel
     # refuses the write (EFBIG) once chain.npz (320 KB of positions) passes 64 KiB.
     out = tmp_path / "chain"
-    res = subprocess.run(
-        [sys.executable, "-m", "polyrl.cli.main", "chain", "--steps", "20000", "--out", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-        preexec_fn=limit_file_size,
-    )
+    res = polyrl_chain(out, preexec_fn=limit_file_size)
     assert res.returncode == 1
     assert res.stderr == (
         f"polyrl chain: error: cannot write '{out / 'chain.npz'}': File too large\n"

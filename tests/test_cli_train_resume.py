@@ -3,7 +3,6 @@ metrics as one never interrupted."""
 
 from __future__ import annotations
 
-import csv
 import json
 import os
 import re
@@ -17,7 +16,6 @@ import numpy as np
 import pytest
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-from polyrl.training import TIMING_COLUMNS
 from polyrl.training.run_dir import RunDirectory
 
 COMMON = [
@@ -52,20 +50,14 @@ def _read(path: Path) -> str | None:
         return None
 
 
-def _rows(out: Path) -> list[dict[str, str]]:
-    text = _read(out / "metrics.csv") or ""
-    rows = list(csv.DictReader(text.splitlines()))
-    return [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in rows]
-
-
-def _kill_after_a_checkpoint(process: subprocess.Popen, out: Path) -> int:
+def _kill_after_a_checkpoint(process: subprocess.Popen, out: Path, metrics_rows) -> int:
     """SIGKILL once a checkpoint exists and the run has logged past it; the env step of
     the last checkpoint."""
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline:
         status = json.loads(_read(out / "status.json") or "{}")
         saved = status.get("env_step", 0) if status.get("state") == "running" else 0
-        rows = _rows(out)
+        rows = metrics_rows(out)
         if saved and rows and int(rows[-1]["env_step"]) >= saved + 200:
             os.kill(process.pid, signal.SIGKILL)
             process.wait()
@@ -83,20 +75,21 @@ def _logged_steps(run, tag: str) -> list[int]:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("loop", sorted(LOOPS))
-def test_killed_and_resumed_run_matches_an_uninterrupted_one(tmp_path, loop) -> None:
+def test_killed_and_resumed_run_matches_an_uninterrupted_one(tmp_path, loop, metrics_rows) -> None:
     whole, killed = tmp_path / "whole", tmp_path / "killed"
     reference = _train(*COMMON, *LOOPS[loop], "--out", str(whole))
     interrupted = _train(*COMMON, *LOOPS[loop], "--out", str(killed))
-    saved = _kill_after_a_checkpoint(interrupted, killed)
+    saved = _kill_after_a_checkpoint(interrupted, killed, metrics_rows)
     assert saved < 2000
     assert json.loads((killed / "status.json").read_text())["state"] == "running"
     resumed = _train("--resume", str(killed), "--no-progress")
     assert resumed.wait(timeout=240) == 0, resumed.stderr.read().decode()
     assert reference.wait(timeout=240) == 0, reference.stderr.read().decode()
 
-    expected = _rows(whole)
+    expected = metrics_rows(whole, timing=False)
     assert len(expected) == 20  # a row every 100 of 2000 steps
-    assert _rows(killed) == expected  # every column but sps and wall_time, exactly
+    # Every column but the timings (sps and wall_time), exactly.
+    assert metrics_rows(killed, timing=False) == expected
     # TensorBoard hides what the killed process logged past its checkpoint: each step once.
     assert _logged_steps(killed, "critic_loss") == _logged_steps(whole, "critic_loss")
     assert _logged_steps(killed, "train/episode_return") == _logged_steps(
@@ -113,12 +106,14 @@ def test_killed_and_resumed_run_matches_an_uninterrupted_one(tmp_path, loop) -> 
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("sig", "loop"), [(signal.SIGINT, "plain"), (signal.SIGTERM, "polyrl")])
-def test_an_interrupted_run_says_so_in_its_status_and_resumes_exactly(tmp_path, sig, loop) -> None:
+def test_an_interrupted_run_says_so_in_its_status_and_resumes_exactly(
+    tmp_path, sig, loop, metrics_rows
+) -> None:
     whole, out = tmp_path / "whole", tmp_path / "interrupted"
     steps = ["--steps", "4000"]  # the signal comes at the first row, at step 100
     reference = _train(*COMMON, *LOOPS[loop], *steps, "--out", str(whole))
     process = _train(*COMMON, *LOOPS[loop], *steps, "--out", str(out))
-    while not _rows(out):
+    while not metrics_rows(out):
         assert process.poll() is None, process.stderr.read().decode()
         time.sleep(0.01)
     os.kill(process.pid, sig)
@@ -135,7 +130,7 @@ def test_an_interrupted_run_says_so_in_its_status_and_resumes_exactly(tmp_path, 
         f"checkpointed there; {resume}"
     ):
         # It ran on to the next episode's (cycle's) end and checkpointed there.
-        assert int(_rows(out)[-1]["env_step"]) == stopped
+        assert int(metrics_rows(out)[-1]["env_step"]) == stopped
     else:
         # No safe point came within BOUNDARY_WAIT_S (a loaded machine): it stopped at once
         # and resumes from its last checkpoint instead, as exactly.
@@ -150,6 +145,7 @@ def test_an_interrupted_run_says_so_in_its_status_and_resumes_exactly(tmp_path, 
     resumed = _train("--resume", str(out), "--no-progress")
     assert resumed.wait(timeout=240) == 0, resumed.stderr.read().decode()
     assert reference.wait(timeout=240) == 0, reference.stderr.read().decode()
-    assert len(_rows(whole)) == 40
-    assert _rows(out) == _rows(whole)  # as if never interrupted, every column but timings
+    assert len(metrics_rows(whole)) == 40
+    # As if never interrupted, every column but timings.
+    assert metrics_rows(out, timing=False) == metrics_rows(whole, timing=False)
     assert json.loads((out / "status.json").read_text())["state"] == "completed"

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import os
 import signal
 import subprocess
@@ -34,10 +33,12 @@ TINY = [
 ]
 
 
-def test_sb3_ddpg_trains_through_the_cli_into_a_run_directory_reports_can_read(tmp_path):
+def test_sb3_ddpg_trains_through_the_cli_into_a_run_directory_reports_can_read(
+    tmp_path, metrics_rows
+):
     out = tmp_path / "run"
     assert main(["train", "--agent", "sb3-ddpg", *TINY, "--seed", "3", "--out", str(out)]) == 0
-    rows = list(csv.DictReader((out / "metrics.csv").open()))
+    rows = metrics_rows(out)
     assert [int(r["env_step"]) for r in rows] == [200, 400]
     runs, skipped = load_runs([out])
     assert not skipped

@@ -18,39 +18,18 @@ from polyrl.experiments.grid import expand
 from polyrl.experiments.store import SweepStore
 from polyrl.experiments.sweep_file import load_sweep
 
-# Tiny runs: small networks, a few hundred steps, checkpoints every 100 steps.
-BASE = """
-preset = "fast"
-[base]
-steps = {steps}
-eval_every = {steps}
-eval_episodes = 1
-eval_max_steps = 50
-log_every = 100
-checkpoint_every = 100
-learning_starts = 50
-train_every = 50
-exploration_steps = 100
-policy_steps = 100
-[base.agent]
-hidden_sizes = [16, 16]
-batch_size = 16
-"""
 
-
-def sweep_file(tmp_path: Path, grid: str, steps: int = 300) -> Path:
-    path = tmp_path / "sweep.toml"
-    path.write_text(BASE.format(steps=steps) + "[grid]\n" + grid)
-    return path
+def polyrl_sweep(*args: str) -> list[str]:
+    """The command line of ``polyrl sweep ARGS`` in a process of its own."""
+    return [sys.executable, "-m", "polyrl.cli.main", "sweep", *args]
 
 
 def digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def test_grid_expands_axes_and_skips_parameters_a_strategy_lacks(tmp_path):
+def test_grid_expands_axes_and_skips_parameters_a_strategy_lacks(tmp_path, sweep_file):
     f = sweep_file(
-        tmp_path,
         'env = ["Pendulum-v1"]\nexplorer = ["polyrl", "gaussian"]\n'
         'seed = { start = 0, stop = 3 }\n"explorer.persistence_length" = [0.04, 0.08]\n',
     )
@@ -64,10 +43,8 @@ def test_grid_expands_axes_and_skips_parameters_a_strategy_lacks(tmp_path):
     assert lp["Pendulum-v1__polyrl__persistence_length=0.04__seed=2"] == 0.04
 
 
-def test_dry_run_lists_runs_and_writes_nothing(tmp_path, capsys):
-    f = sweep_file(
-        tmp_path, 'env = ["Pendulum-v1"]\nexplorer = ["gaussian", "none"]\nseed = [0, 1]\n'
-    )
+def test_dry_run_lists_runs_and_writes_nothing(tmp_path, capsys, sweep_file):
+    f = sweep_file('env = ["Pendulum-v1"]\nexplorer = ["gaussian", "none"]\nseed = [0, 1]\n')
     out = tmp_path / "sw"
     assert main(["sweep", str(f), "--out", str(out), "--dry-run"]) == 0
     printed = capsys.readouterr().out
@@ -75,15 +52,15 @@ def test_dry_run_lists_runs_and_writes_nothing(tmp_path, capsys):
     assert not out.exists()
 
 
-def test_a_sweeps_runs_share_compiled_functions_and_train_as_without_them(tmp_path):
-    import csv
-
+def test_a_sweeps_runs_share_compiled_functions_and_train_as_without_them(
+    tmp_path, sweep_file, metrics_rows
+):
     from polyrl.experiments.backends import COMPILE_CACHE
     from polyrl.launch import start_run
     from polyrl.reporting.run_identity import results_digest
     from polyrl.settings import TrainConfig
 
-    f = sweep_file(tmp_path, 'env = ["Pendulum-v1"]\nexplorer = ["gaussian"]\nseed = [0, 1]\n')
+    f = sweep_file('env = ["Pendulum-v1"]\nexplorer = ["gaussian"]\nseed = [0, 1]\n')
     out = tmp_path / "sw"
     # One worker: seed 0 compiles and fills the cache, seed 1 then loads from it.
     env = {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
@@ -95,19 +72,15 @@ def test_a_sweeps_runs_share_compiled_functions_and_train_as_without_them(tmp_pa
     # The same config trained in this process, which has no cache, gives the same run.
     fresh = tmp_path / "fresh"
     start_run(TrainConfig.from_dict(store.config_of(name)), fresh, progress=False)
-
-    def rows(run: Path) -> list[dict[str, str]]:
-        with open(run / "metrics.csv") as fh:
-            return list(csv.DictReader(fh))
-
-    assert results_digest(rows(store.run_path(name))) == results_digest(rows(fresh))
+    assert results_digest(metrics_rows(store.run_path(name))) == results_digest(metrics_rows(fresh))
 
 
-def test_sweep_runs_skips_completed_and_records_a_failure_with_traceback(tmp_path, capsys):
+def test_sweep_runs_skips_completed_and_records_a_failure_with_traceback(
+    tmp_path, capsys, sweep_file
+):
     # Humanoid's action box is [-0.4, 0.4]: a 1.0 bond is valid for the checks on the unit
     # box but not for the task, so that run raises when it starts. The other goes on.
     f = sweep_file(
-        tmp_path,
         'env = ["Pendulum-v1", "Humanoid-v5"]\nexplorer = ["polyrl"]\nseed = [0]\n'
         '"explorer.step_size" = [1.0]\n"explorer.persistence_length" = [100.0]\n',
         steps=200,
@@ -144,23 +117,12 @@ def test_sweep_runs_skips_completed_and_records_a_failure_with_traceback(tmp_pat
     assert ok in table and "completed" in table and "failed" in table
 
 
-def test_sigkill_of_the_sweep_loses_no_completed_run_and_duplicates_none(tmp_path):
-    f = sweep_file(
-        tmp_path, 'env = ["Pendulum-v1"]\nexplorer = ["gaussian"]\nseed = [0, 1, 2]\n', steps=600
-    )
+def test_sigkill_of_the_sweep_loses_no_completed_run_and_duplicates_none(
+    tmp_path, sweep_file, metrics_rows
+):
+    f = sweep_file('env = ["Pendulum-v1"]\nexplorer = ["gaussian"]\nseed = [0, 1, 2]\n', steps=600)
     out = tmp_path / "sw"
-    cmd = [
-        sys.executable,
-        "-m",
-        "polyrl.cli.main",
-        "sweep",
-        str(f),
-        "--out",
-        str(out),
-        "--workers",
-        "1",
-        "--no-progress",
-    ]
+    cmd = polyrl_sweep(str(f), "--out", str(out), "--workers", "1", "--no-progress")
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     store = SweepStore(out)
     deadline = time.monotonic() + 240
@@ -194,31 +156,15 @@ def test_sigkill_of_the_sweep_loses_no_completed_run_and_duplicates_none(tmp_pat
         assert digest(store.run_path(name) / "metrics.csv") == d  # kept, not redone
     for state in store.states():
         assert state.state == "completed" and state.env_step == 600
-        steps = [
-            int(line.split(",")[0])
-            for line in (store.run_path(state.name) / "metrics.csv").read_text().splitlines()[1:]
-        ]
+        steps = [int(row["env_step"]) for row in metrics_rows(store.run_path(state.name))]
         assert steps == sorted(set(steps))  # no row written twice
 
 
-def test_ray_backend_runs_a_sweep_on_a_real_local_ray_instance(tmp_path):
-    f = sweep_file(
-        tmp_path, 'env = ["Pendulum-v1"]\nexplorer = ["gaussian"]\nseed = [0, 1]\n', steps=200
-    )
+def test_ray_backend_runs_a_sweep_on_a_real_local_ray_instance(tmp_path, sweep_file):
+    f = sweep_file('env = ["Pendulum-v1"]\nexplorer = ["gaussian"]\nseed = [0, 1]\n', steps=200)
     out = tmp_path / "sw"
     res = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "polyrl.cli.main",
-            "sweep",
-            str(f),
-            "--out",
-            str(out),
-            "--backend",
-            "ray",
-            "--no-progress",
-        ],
+        polyrl_sweep(str(f), "--out", str(out), "--backend", "ray", "--no-progress"),
         capture_output=True,
         text=True,
         timeout=300,
@@ -250,10 +196,12 @@ BAD_SWEEPS = [
 
 
 @pytest.mark.parametrize(("grid", "message"), BAD_SWEEPS)
-def test_bad_sweep_files_are_refused_before_anything_starts(tmp_path, capsys, grid, message):
+def test_bad_sweep_files_are_refused_before_anything_starts(
+    tmp_path, capsys, grid, message, sweep_file
+):
     import re
 
-    f = sweep_file(tmp_path, grid)
+    f = sweep_file(grid)
     out = tmp_path / "sw"
     assert main(["sweep", str(f), "--out", str(out)]) == 2
     err = capsys.readouterr().err
@@ -262,8 +210,8 @@ def test_bad_sweep_files_are_refused_before_anything_starts(tmp_path, capsys, gr
     assert not out.exists()
 
 
-def test_unknown_backend_and_unreachable_ray_address_are_refused(tmp_path, capsys):
-    f = sweep_file(tmp_path, 'env = ["Pendulum-v1"]\nexplorer = ["gaussian"]\n')
+def test_unknown_backend_and_unreachable_ray_address_are_refused(tmp_path, capsys, sweep_file):
+    f = sweep_file('env = ["Pendulum-v1"]\nexplorer = ["gaussian"]\n')
     out = tmp_path / "sw"
     assert main(["sweep", str(f), "--out", str(out), "--backend", "rey"]) == 2
     assert "did you mean 'ray'" in capsys.readouterr().err

@@ -3,7 +3,6 @@ episode (Algorithm 1, lines 14-16)."""
 
 from __future__ import annotations
 
-import csv
 from dataclasses import asdict
 
 import gymnasium as gym
@@ -62,7 +61,7 @@ def test_an_invalid_action_ends_the_episode_before_it_is_applied():
     env.close()
 
 
-def test_paper_run_ends_exploration_episodes_at_walls_and_time_limits(tmp_path):
+def test_paper_run_ends_exploration_episodes_at_walls_and_time_limits(tmp_path, metrics_rows):
     out = tmp_path / "paper"
     args = [
         "train", "--preset", "paper", "--explorer", "polyrl", "--boundary", "restart",
@@ -73,7 +72,7 @@ def test_paper_run_ends_exploration_episodes_at_walls_and_time_limits(tmp_path):
         "--log-every", "500", "--no-progress", "--out", str(out),
     ]  # fmt: skip
     assert main(args) == 0
-    rows = list(csv.DictReader((out / "metrics.csv").open()))
+    rows = metrics_rows(out)
     assert {r["phase"] for r in rows} == {"explore"}  # the whole run is one exploration phase
     last = rows[-1]
     exploration = RunDirectory(out).read_exploration()

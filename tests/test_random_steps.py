@@ -7,8 +7,7 @@ import pytest
 from stable_baselines3.common.env_util import make_vec_env
 
 from polyrl.integrations.sb3_models import DDPGRandomStart
-from polyrl.launch import start_run
-from polyrl.settings import LoopConfig, get_preset, resolve_config
+from polyrl.settings import LoopConfig
 from polyrl.training.jax_run import restore_run
 from polyrl.training.seeding import Streams
 
@@ -40,15 +39,14 @@ def test_random_steps_are_refused_where_they_cannot_apply():
         LoopConfig(explorer="gaussian", random_steps=-1)
 
 
-def test_the_first_steps_are_uniform_draws_of_their_own_stream_in_jax_and_in_sb3(tmp_path):
+def test_the_first_steps_are_uniform_draws_of_their_own_stream_in_jax_and_in_sb3(
+    tmp_path, tiny_run
+):
     seed, random_steps = 4, 200
-    loop = {
-        "env": "Pendulum-v1", "agent": "td3", "explorer": "gaussian", "seed": seed,
-        "steps": 300, "random_steps": random_steps, "learning_starts": 100, "train_every": 50,
-        "buffer_size": 1000, "eval_every": 300, "eval_episodes": 1, "log_every": 100,
-    }  # fmt: skip
-    config = resolve_config(get_preset("fast"), {"loop": loop})
-    start_run(config, tmp_path / "jax", progress=False)
+    tiny_run(
+        tmp_path / "jax", agent="td3", explorer="gaussian", seed=seed, steps=300,
+        random_steps=random_steps, train_every=50, buffer_size=1000, eval_every=300,
+    )  # fmt: skip
     # The checkpoint holds the replay buffer.
     replay = restore_run(tmp_path / "jax").loop.replay
     actions = np.asarray(replay.data.action)[:300, 0]

@@ -12,40 +12,22 @@ from PIL import Image
 from scipy import stats
 
 from polyrl.cli.main import main
-from polyrl.launch import start_run
-from polyrl.settings import get_preset, resolve_config
 from polyrl.training.run_dir import RunDirectory
 
+# Tiny runs (tests/conftest.py): two cycles of Algorithm 1, evaluated every 200 steps.
 TINY = {
-    "loop": {
-        "env": "Pendulum-v1",
-        "steps": 400,
-        "eval_every": 200,
-        "eval_episodes": 1,
-        "eval_max_steps": 50,
-        "log_every": 100,
-        "checkpoint_every": 200,
-        "learning_starts": 50,
-        "train_every": 50,
-        "exploration_steps": 150,
-        "policy_steps": 50,
-    },
-    "agent": {"hidden_sizes": (16, 16), "batch_size": 16},
-}
+    "steps": 400, "eval_every": 200, "checkpoint_every": 200, "learning_starts": 50,
+    "train_every": 50, "exploration_steps": 150, "policy_steps": 50,
+}  # fmt: skip
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory):
+def runs(tmp_path_factory, tiny_run):
     """Two seeds each of PolyRL-DDPG and DDPG with Gaussian noise, and one failed run."""
     root = tmp_path_factory.mktemp("runs")
     for explorer in ("polyrl", "gaussian"):
         for seed in (0, 1):
-            layers = {
-                "loop": {**TINY["loop"], "explorer": explorer, "seed": seed},
-                "agent": TINY["agent"],
-            }
-            config = resolve_config(get_preset("fast"), layers)
-            start_run(config, root / f"{explorer}-{seed}", progress=False)
+            tiny_run(root / f"{explorer}-{seed}", explorer=explorer, seed=seed, **TINY)
     failed = root / "broken"
     failed.mkdir()
     (failed / "status.json").write_text(json.dumps({"state": "failed", "error": "boom"}))
@@ -146,13 +128,11 @@ def test_report_refuses_when_nothing_is_readable(tmp_path, capsys):
     assert not (tmp_path / "r").exists()
 
 
-def test_maze_runs_get_a_state_coverage_picture_of_their_exploration(tmp_path):
-    layers = {
-        "loop": {**TINY["loop"], "env": "polyrl/Maze2D-v0", "explorer": "polyrl", "seed": 0},
-        "agent": TINY["agent"],
-        "explorer": {"step_size": 0.02, "persistence_length": 0.5},
-    }
-    start_run(resolve_config(get_preset("fast"), layers), tmp_path / "maze", progress=False)
+def test_maze_runs_get_a_state_coverage_picture_of_their_exploration(tmp_path, tiny_run):
+    tiny_run(
+        tmp_path / "maze", env="polyrl/Maze2D-v0", explorer="polyrl", seed=0,
+        step_size=0.02, persistence_length=0.5, **TINY,
+    )  # fmt: skip
     positions = RunDirectory(tmp_path / "maze").read_exploration()["position"]
     assert positions.shape == (300, 2)  # every exploration step of the two cycles
     out = tmp_path / "report"

@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from polyrl.launch import start_run
 from polyrl.reporting.build import build_report
 from polyrl.reporting.sensitivity_section import SensitivityPoint, tuned_value
 from polyrl.reporting.study_page import StudyPage
@@ -32,22 +31,18 @@ SIGMAS = (0.05, 0.4)
 
 
 @pytest.fixture(scope="module")
-def study(tmp_path_factory):
+def study(tmp_path_factory, tiny_run):
     """On two tasks, 2 seeds each of: DDPG with pink noise; DDPG with Gaussian noise at
-    two σ (a sensitivity sweep); and PolyRL-2021 with DDPG."""
+    two σ (a sensitivity sweep); and PolyRL-2021 with DDPG. Tiny runs (tests/conftest.py)
+    of ``LOOP``."""
     root = tmp_path_factory.mktemp("study")
     for task in TASKS:
         for seed in (0, 1):
             points = [("pink", {}), ("polyrl-2021", {})]
             points += [("gaussian", {"sigma": s}) for s in SIGMAS]
             for explorer, params in points:
-                layers = {
-                    "loop": {**LOOP, "env": task, "explorer": explorer, "seed": seed},
-                    "agent": {"hidden_sizes": (16, 16), "batch_size": 16},
-                    "explorer": params,
-                }
                 name = f"{task}-{explorer}-{params.get('sigma', '')}-{seed}"
-                start_run(resolve_config(get_preset("fast"), layers), root / name, progress=False)
+                tiny_run(root / name, env=task, explorer=explorer, seed=seed, **params, **LOOP)
     return root
 
 

@@ -3,8 +3,6 @@ entry from the same settings as a JAX run, write polyrl's run directory."""
 
 from __future__ import annotations
 
-import csv
-
 import numpy as np
 import pytest
 from stable_baselines3.common.env_util import make_vec_env
@@ -24,13 +22,6 @@ COMMON = {
 OFF_POLICY = {"learning_starts": 100, "random_steps": 100, "train_every": 1}
 
 
-def _rows(out):
-    with open(out / "metrics.csv", newline="") as f:
-        reader = csv.DictReader(f)
-        assert tuple(reader.fieldnames) == METRICS_COLUMNS
-        return list(reader)
-
-
 @pytest.mark.parametrize(
     ("agent", "settings", "explorer"),
     [
@@ -40,7 +31,9 @@ def _rows(out):
         ("sb3-trpo", {}, None),  # on-policy: none of the off-policy loop's settings
     ],
 )
-def test_each_learner_writes_config_metrics_and_status(tmp_path, agent, settings, explorer):
+def test_each_learner_writes_config_metrics_and_status(
+    tmp_path, metrics_rows, agent, settings, explorer
+):
     out = tmp_path / agent
     chosen = {"explorer": explorer} if explorer else {}
     polyrl.train("Pendulum-v1", out=out, agent=agent, **chosen, **COMMON, **settings)
@@ -51,7 +44,10 @@ def test_each_learner_writes_config_metrics_and_status(tmp_path, agent, settings
     assert loop["explorer"] == (explorer or SB3_LEARNERS[agent].default_explorer)
     assert config["agent"]["batch_size"] == 32
     assert config["stable_baselines3_kwargs"]["policy_kwargs"] == {"net_arch": [16, 16]}
-    rows = _rows(out)
+    # polyrl's metrics.csv, with polyrl's columns.
+    header = (out / "metrics.csv").read_text().splitlines()[0]
+    assert tuple(header.split(",")) == METRICS_COLUMNS
+    rows = metrics_rows(out)
     # One row per interval, the last at the end: TRPO collects whole rollouts of SB3's
     # 2048 steps, so it ends there.
     expected = [200, 2048] if agent == "sb3-trpo" else [200, 400]
@@ -106,11 +102,11 @@ def test_sac_run_records_its_warmup(tmp_path):
     assert exploration.startswith("warm-up: uniform") and "first 120 steps" in exploration
 
 
-def test_same_seed_same_metrics(tmp_path):
+def test_same_seed_same_metrics(tmp_path, metrics_rows):
     settings = {**COMMON, **OFF_POLICY, "steps": 250, "eval_every": 250, "seed": 5}
     for name in ("a", "b"):
         polyrl.train("Pendulum-v1", out=tmp_path / name, agent="sb3-td3", **settings)
-    a, b = _rows(tmp_path / "a"), _rows(tmp_path / "b")
+    a, b = metrics_rows(tmp_path / "a"), metrics_rows(tmp_path / "b")
     cols = ("env_step", "phase", "eval_return", "train_return", "critic_loss")
     assert [[r[c] for c in cols] for r in a] == [[r[c] for c in cols] for r in b]
 

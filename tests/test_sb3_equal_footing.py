@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import json
 
 import numpy as np
@@ -43,21 +42,20 @@ sigma = 0.3
 """
 
 
-def _run(tmp_path, agent: str):
+def _run(tmp_path, agent: str, metrics_rows):
     config = tmp_path / "run.toml"
     config.write_text(CONFIG)
     out = tmp_path / agent
     args = ["train", "--config", str(config), "--agent", agent, "--explorer", "gaussian"]
     assert main([*args, "--no-progress", "--out", str(out)]) == 0
     recorded = json.loads((out / "config.json").read_text())["config"]
-    rows = list(csv.DictReader((out / "metrics.csv").open()))
-    return out, recorded, rows
+    return out, recorded, metrics_rows(out)
 
 
 @pytest.fixture(scope="module")
-def both(tmp_path_factory):
+def both(tmp_path_factory, metrics_rows):
     tmp_path = tmp_path_factory.mktemp("footing")
-    return _run(tmp_path, "ddpg"), _run(tmp_path, "sb3-ddpg")
+    return _run(tmp_path, "ddpg", metrics_rows), _run(tmp_path, "sb3-ddpg", metrics_rows)
 
 
 def test_both_runs_record_the_same_settings(both):
@@ -139,17 +137,15 @@ def test_sb3_learners_are_sweep_axes(tmp_path):
     assert sac.agent.actor_lr == sac.agent.critic_lr == 1e-3  # the preset's, SAC's names
 
 
-def test_a_sweep_runs_an_sb3_point_through_the_worker(tmp_path):
-    sweep = tmp_path / "sweep.toml"
-    sweep.write_text(
-        'preset = "fast"\n[base]\nsteps = 200\neval_every = 100\neval_episodes = 1\n'
-        "eval_max_steps = 50\nlog_every = 100\nlearning_starts = 50\n"
-        "[base.agent]\nhidden_sizes = [16, 16]\nbatch_size = 16\n"
-        '[grid]\nenv = ["Pendulum-v1"]\nagent = ["sb3-td3"]\n'
-    )
+def test_a_sweep_runs_an_sb3_point_through_the_worker(tmp_path, sweep_file, metrics_rows):
+    # A small sweep file (tests/conftest.py) without the settings SB3's loop does not take.
+    sweep = sweep_file(
+        'env = ["Pendulum-v1"]\nagent = ["sb3-td3"]\n', steps=200, eval_every=100,
+        checkpoint_every=None, exploration_steps=None, policy_steps=None,
+    )  # fmt: skip
     summary = polyrl.sweep(sweep, out=tmp_path / "sweep", workers=1, progress=False)
     assert (summary.completed, summary.failed) == (1, 0)
     run = next((tmp_path / "sweep" / "runs").iterdir())
-    rows = list(csv.DictReader((run / "metrics.csv").open()))
+    rows = metrics_rows(run)
     assert [int(r["env_step"]) for r in rows] == [100, 200]
     assert json.loads((run / "config.json").read_text())["config"]["loop"]["agent"] == "sb3-td3"

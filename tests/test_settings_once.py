@@ -17,11 +17,10 @@ from polyrl.settings import TrainConfig
 from polyrl.settings.learners import declaration
 
 SRC = Path(polyrl.__file__).parent
-# A tiny JAX run: 300 steps of Pendulum, one evaluation at the end.
+# A tiny JAX run (tests/conftest.py): 300 steps of Pendulum, one evaluation at the end.
 TINY = {
-    "preset": "fast", "steps": 300, "learning_starts": 100, "train_every": 50,
-    "eval_every": 300, "eval_episodes": 1, "log_every": 300, "checkpoint_every": 300,
-    "hidden_sizes": (16, 16), "batch_size": 16, "progress": False,
+    "explorer": "gaussian", "agent": "ddpg", "steps": 300, "train_every": 50,
+    "eval_every": 300, "log_every": 300, "checkpoint_every": 300,
 }  # fmt: skip
 
 
@@ -57,21 +56,19 @@ def test_the_merge_and_the_choice_each_have_one_call_site():
     assert _callers("choose") == {"settings/loop.py"}  # LoopConfig, as it is built
 
 
-def test_a_run_merges_its_layers_once_and_resuming_it_merges_none(tmp_path, merges):
-    polyrl.train("Pendulum-v1", out=tmp_path / "run", explorer="gaussian", agent="ddpg", **TINY)
+def test_a_run_merges_its_layers_once_and_resuming_it_merges_none(tmp_path, merges, tiny_run):
+    tiny_run(tmp_path / "run", **TINY)
     assert len(merges) == 1
     polyrl.resume(tmp_path / "run", progress=False)  # its config.json, already resolved
     assert len(merges) == 1
 
 
-def test_a_sweep_merges_once_per_point_and_its_worker_none(tmp_path, merges):
-    path = tmp_path / "sweep.toml"
-    path.write_text(
-        'preset = "fast"\n[base]\nenv = "Pendulum-v1"\nsteps = 300\nlearning_starts = 100\n'
-        "train_every = 50\neval_every = 300\neval_episodes = 1\n[base.agent]\n"
-        'hidden_sizes = [16, 16]\n[grid]\nexplorer = ["gaussian", "ou", "polyrl"]\n'
-        'agent = ["ddpg", "sb3-ddpg"]\n"explorer.sigma" = [0.1, 0.2]\n'
-    )
+def test_a_sweep_merges_once_per_point_and_its_worker_none(tmp_path, merges, sweep_file):
+    path = sweep_file(
+        'explorer = ["gaussian", "ou", "polyrl"]\nagent = ["ddpg", "sb3-ddpg"]\n'
+        '"explorer.sigma" = [0.1, 0.2]\n',
+        env="Pendulum-v1", learning_starts=100,
+    )  # fmt: skip
     runs = expand(load_sweep(path))
     # 3 strategies x 2 learners x 2 sigmas, merged once each; polyrl has no sigma and
     # sb3-ddpg with polyrl is the same point twice, so 10 runs remain.

@@ -17,31 +17,20 @@ from polyrl.experiments.store import SweepStore
 # Long enough that the run is still going when the signal lands on a loaded 2-core CI
 # machine: quiet, its first metrics row comes 8 s after start and 20,000 steps 8 s later.
 STEPS = 60_000
-SWEEP = f"""
-preset = "fast"
-[base]
-steps = {STEPS}
-eval_every = {STEPS}
-eval_episodes = 1
-eval_max_steps = 50
-log_every = 100
-checkpoint_every = 200
-learning_starts = 50
-train_every = 25
-[base.agent]
-hidden_sizes = [16, 16]
-batch_size = 16
-[grid]
-env = ["Pendulum-v1"]
-explorer = ["gaussian"]
-seed = [0]
-"""
+# A small sweep file (tests/conftest.py) of that many steps, checkpointed every 200: one
+# run of the plain loop, so without Algorithm 1's phase lengths.
+SWEEP = {
+    "steps": STEPS, "checkpoint_every": 200, "train_every": 25, "exploration_steps": None,
+    "policy_steps": None,
+}  # fmt: skip
+GRID = 'env = ["Pendulum-v1"]\nexplorer = ["gaussian"]\nseed = [0]\n'
 
 
 @pytest.mark.slow
-def test_ctrl_c_interrupts_the_sweeps_run_and_a_rerun_resumes_it(tmp_path, capsys) -> None:
-    path = tmp_path / "sweep.toml"
-    path.write_text(SWEEP)
+def test_ctrl_c_interrupts_the_sweeps_run_and_a_rerun_resumes_it(
+    tmp_path, capsys, sweep_file
+) -> None:
+    path = sweep_file(GRID, **SWEEP)
     out = tmp_path / "sw"
     # As a terminal's foreground process has it: Ctrl-C's SIGINT raises KeyboardInterrupt,
     # whatever disposition the test's own process passes on to its children.

@@ -51,13 +51,6 @@ def _act(explorer, n):
     return [explorer.act(np.zeros((2, 3)), OBS) for _ in range(n)]
 
 
-def _strict_json(text):
-    def refuse(name):
-        raise ValueError(f"non-standard JSON constant {name}")
-
-    return json.loads(text, parse_constant=refuse)
-
-
 # --- round trips of real states -----------------------------------------------------------
 
 
@@ -182,12 +175,12 @@ def test_a_generator_on_another_bit_generator_is_not_rebuilt():
         state_decoding.decode(skeleton, arrays, {})
 
 
-def test_non_finite_floats_round_trip_and_the_meta_is_strict_json(tmp_path):
+def test_non_finite_floats_round_trip_and_the_meta_is_strict_json(tmp_path, strict_json):
     path = tmp_path / CHECKPOINT
     values = [math.nan, math.inf, -math.inf, -0.0, 5e-324, 1.7976931348623157e308, 2**70]
     checkpoint.save(path, CONFIG, {"values": values, "f32": np.float32("nan"), "none": None})
     with np.load(path, allow_pickle=False) as data:
-        meta = _strict_json(data[checkpoint.META].tobytes().decode("utf-8"))
+        meta = strict_json(data[checkpoint.META].tobytes().decode("utf-8"))
     assert meta["format"] == "polyrl-checkpoint" and meta["version"] == 2
     restored = checkpoint.load(path, CONFIG, {})
     got = restored["values"]

@@ -3,8 +3,6 @@ line and in its status.json, which stays standard JSON."""
 
 from __future__ import annotations
 
-import json
-
 import pytest
 
 from polyrl.cli.main import main
@@ -29,15 +27,10 @@ LOOPS = {
 }
 
 
-def _strict_json(text: str) -> dict:
-    def refuse(name: str) -> None:
-        raise ValueError(f"{name} is not standard JSON")
-
-    return json.loads(text, parse_constant=refuse)
-
-
 @pytest.mark.parametrize("loop", sorted(LOOPS))
-def test_a_diverging_run_stops_and_says_at_which_env_step(tmp_path, capsys, loop) -> None:
+def test_a_diverging_run_stops_and_says_at_which_env_step(
+    tmp_path, capsys, strict_json, metrics_rows, loop
+) -> None:
     args, cause = LOOPS[loop]
     out = tmp_path / loop
     assert main([*DIVERGING, *args, "--out", str(out)]) == 1
@@ -45,15 +38,14 @@ def test_a_diverging_run_stops_and_says_at_which_env_step(tmp_path, capsys, loop
     assert line.startswith("polyrl train: error: diverged at env step ")
     assert cause in line
 
-    status = _strict_json((out / "status.json").read_text())
+    status = strict_json((out / "status.json").read_text())
     assert status["state"] == "failed"
     step = status["diverged_at"]
     assert line == f"polyrl train: error: {status['error'].removeprefix('DivergedError: ')}"
     assert f"diverged at env step {step}: " in status["error"]
     assert 100 < step < int(args[args.index("--steps") + 1])  # after learning began, not at the end
     # Every row written before it stopped has finite losses: nothing diverged got recorded.
-    rows = (out / "metrics.csv").read_text().splitlines()[1:]
-    assert all("nan" not in r.split(",")[6] for r in rows)
+    assert all("nan" not in r["critic_loss"] for r in metrics_rows(out))
     for name in ("config.json", "policy-best.json"):
         if (out / name).exists():
-            _strict_json((out / name).read_text())
+            strict_json((out / name).read_text())

@@ -15,34 +15,33 @@ import pytest
 
 from polyrl.agents import get_learner
 from polyrl.envs.making import make_env
-from polyrl.launch import start_run
 from polyrl.settings import get_preset, resolve_config
 from polyrl.training import RunDirectory, checkpoint, state_decoding
 from polyrl.training.environment import agent_spec
 from polyrl.training.seeding import Streams
 
 SMALL_NETWORKS = {"hidden_sizes": (64, 64), "batch_size": 64}
+# A tiny run's settings (tests/conftest.py) grown for learning: 5 full evaluation episodes.
 PENDULUM = {
-    "env": "Pendulum-v1", "eval_episodes": 5, "eval_max_steps": 200, "log_every": 500,
-    "learning_starts": 1000, "train_every": 50, "buffer_size": 20_000,
-    "exploration_buffer_size": 20_000, "checkpoint_every": 100_000,
+    "eval_episodes": 5, "eval_max_steps": 200, "log_every": 500, "learning_starts": 1000,
+    "train_every": 50, "buffer_size": 20_000, "exploration_buffer_size": 20_000,
+    "checkpoint_every": 100_000, **SMALL_NETWORKS,
 }  # fmt: skip
 
 
-def _run(tmp_path, name: str, **loop) -> list[dict[str, str]]:
-    config = resolve_config(
-        get_preset("fast"), given={"loop": {**PENDULUM, **loop}, "agent": SMALL_NETWORKS}
-    )
-    start_run(config, tmp_path / name, progress=False)
-    return RunDirectory(tmp_path / name).read_metrics()
+def _run(tiny_run, out, **loop) -> list[dict[str, str]]:
+    """A run of ``PENDULUM`` with ``loop`` over it into ``out``; its metrics rows."""
+    return RunDirectory(tiny_run(out, **{**PENDULUM, **loop}).path).read_metrics()
 
 
 @pytest.mark.slow
-def test_ddpg_with_gaussian_noise_learns_pendulum(tmp_path) -> None:
+def test_ddpg_with_gaussian_noise_learns_pendulum(tmp_path, tiny_run) -> None:
     # Seed 0 reaches about -190 by 8000 steps here (seeds 1 and 2 by 10000-12000). The
     # threshold of -400 leaves room for numerical differences between machines while
     # lying far above anything an untrained actor scores.
-    rows = _run(tmp_path, "ddpg", explorer="gaussian", seed=0, steps=10_000, eval_every=2000)
+    rows = _run(
+        tiny_run, tmp_path / "run", explorer="gaussian", seed=0, steps=10_000, eval_every=2000
+    )
     evals = [float(r["eval_return"]) for r in rows if r["eval_return"]]
     assert len(evals) == 5
     assert evals[0] < -900  # before learning
@@ -50,9 +49,9 @@ def test_ddpg_with_gaussian_noise_learns_pendulum(tmp_path) -> None:
 
 
 @pytest.mark.slow
-def test_polyrl_ddpg_trains_its_critic_in_exploration_then_runs_ddpg(tmp_path) -> None:
+def test_polyrl_ddpg_trains_its_critic_in_exploration_then_runs_ddpg(tmp_path, tiny_run) -> None:
     rows = _run(
-        tmp_path, "polyrl", explorer="polyrl", seed=0, steps=6000, exploration_steps=5000,
+        tiny_run, tmp_path / "run", explorer="polyrl", seed=0, steps=6000, exploration_steps=5000,
         policy_steps=1000, block_size=500, learning_starts=500, eval_every=6000,
     )  # fmt: skip
     explore = [r for r in rows if r["phase"] == "explore" and r["critic_loss"]]
@@ -70,12 +69,12 @@ def test_polyrl_ddpg_trains_its_critic_in_exploration_then_runs_ddpg(tmp_path) -
     assert min(losses[1:]) < 0.25 * losses[0]
 
 
-def test_exploration_phase_changes_the_critic_and_never_the_actor(tmp_path) -> None:
+def test_exploration_phase_changes_the_critic_and_never_the_actor(tmp_path, tiny_run) -> None:
     _run(
-        tmp_path, "explore", explorer="polyrl", seed=2, steps=1000, exploration_steps=1000,
+        tiny_run, tmp_path / "run", explorer="polyrl", seed=2, steps=1000, exploration_steps=1000,
         block_size=250, learning_starts=250, eval_every=1000, eval_episodes=1,
     )  # fmt: skip
-    with np.load(tmp_path / "explore" / "checkpoint.npz", allow_pickle=False) as data:
+    with np.load(tmp_path / "run" / "checkpoint.npz", allow_pickle=False) as data:
         arrays = {name: data[name] for name in data.files}
     saved = json.loads(arrays.pop(checkpoint.META).tobytes())["state"]
     env = make_env("Pendulum-v1")

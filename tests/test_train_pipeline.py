@@ -10,8 +10,6 @@ from __future__ import annotations
 import pytest
 
 import polyrl.training.jax_run as launch
-from polyrl.launch import start_run
-from polyrl.settings import get_preset, resolve_config
 from polyrl.training.session import TrainingSession
 
 
@@ -44,21 +42,18 @@ def calls(monkeypatch) -> list[tuple]:
     return log
 
 
-def _run(tmp_path, **loop) -> None:
-    loop = {
-        "env": "Pendulum-v1", "agent": "ddpg", "learning_starts": 2, "log_every": 100,
-        "eval_every": 1000, "eval_episodes": 1, "eval_max_steps": 5, **loop,
-    }  # fmt: skip
-    agent = {"hidden_sizes": (8,), "batch_size": 4}
-    config = resolve_config(get_preset("fast"), given={"loop": loop, "agent": agent})
-    start_run(config, tmp_path / "run", progress=False)
+# Tiny runs (tests/conftest.py) of a few steps that train from the second step on.
+PIPELINED = {
+    "agent": "ddpg", "learning_starts": 2, "eval_every": 1000, "eval_max_steps": 5,
+    "hidden_sizes": (8,), "batch_size": 4,
+}  # fmt: skip
 
 
 @pytest.mark.parametrize("k", [1, 3])
 def test_each_block_is_learned_right_after_the_next_steps_action_is_dispatched(
-    tmp_path, calls, k
+    tmp_path, tiny_run, calls, k
 ) -> None:
-    _run(tmp_path, explorer="gaussian", steps=10, train_every=k)
+    tiny_run(tmp_path / "run", explorer="gaussian", steps=10, train_every=k, **PIPELINED)
     acts = [c for c in calls if c[0] == "act"]
     assert [c[1] for c in acts] == list(range(10))
     learns = [c for c in calls if c[0] == "learn"]
@@ -79,11 +74,11 @@ def test_each_block_is_learned_right_after_the_next_steps_action_is_dispatched(
 
 
 def test_algorithm_1_learns_each_ddpg_block_after_the_next_action_and_the_last_at_once(
-    tmp_path, calls
+    tmp_path, tiny_run, calls
 ) -> None:
-    _run(
-        tmp_path, explorer="polyrl", steps=16, exploration_steps=4, block_size=4,
-        policy_steps=4, train_every=2,
+    tiny_run(
+        tmp_path / "run", explorer="polyrl", steps=16, exploration_steps=4, block_size=4,
+        policy_steps=4, train_every=2, **PIPELINED,
     )  # fmt: skip
     ddpg = [c[:4] for c in calls if c[0] == "learn" and c[1] == "replay"]
     # Two cycles of 4 exploration then 4 DDPG steps (env steps 4-7 and 12-15), blocks of 2.

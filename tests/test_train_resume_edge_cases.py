@@ -6,32 +6,30 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
-import polyrl
-from polyrl.cli.main import main
-from polyrl.training import TIMING_COLUMNS, RunDirectory
+import pytest
 
-TINY = {
-    "preset": "fast", "explorer": "gaussian", "agent": "ddpg", "steps": 1000, "seed": 3,
-    "learning_starts": 100, "train_every": 25, "hidden_sizes": (16, 16), "batch_size": 16,
-    "eval_every": 500, "eval_episodes": 1, "eval_max_steps": 50, "log_every": 100,
-    "checkpoint_every": 400, "progress": False,
+from polyrl.cli.main import main
+from polyrl.training import RunDirectory
+
+# A tiny run (tests/conftest.py) of 1000 steps, checkpointed every 400.
+RUN = {
+    "explorer": "gaussian", "agent": "ddpg", "steps": 1000, "seed": 3, "train_every": 25,
+    "eval_every": 500, "checkpoint_every": 400,
 }  # fmt: skip
 
 
-def _stopped_at_a_checkpoint(out: Path) -> None:
+@pytest.fixture
+def stopped(tmp_path, tiny_run) -> Path:
     """A run its callback stopped at its first checkpoint (env step 400): resumable."""
-    polyrl.train("Pendulum-v1", out=out, callback=lambda e: e.kind != "checkpoint", **TINY)
+    out = tmp_path / "run"
+    tiny_run(out, callback=lambda e: e.kind != "checkpoint", **RUN)
+    return out
 
 
 def _digests(out: Path) -> dict[str, str]:
     """The run's files (the lock file, which names its last holder, aside)."""
     files = [p for p in out.iterdir() if p.is_file() and p.name != ".lock"]
     return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in files}
-
-
-def _rows(out: Path) -> list[dict[str, str]]:
-    rows = RunDirectory(out).read_metrics()
-    return [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in rows]
 
 
 def test_resuming_a_stable_baselines3_run_is_refused_in_one_line(tmp_path, capsys) -> None:
@@ -50,10 +48,9 @@ def test_resuming_a_stable_baselines3_run_is_refused_in_one_line(tmp_path, capsy
     assert _digests(out) == before
 
 
-def test_the_corrupt_checkpoint_hint_is_one_that_works(tmp_path, capsys) -> None:
-    out = tmp_path / "run"
-    _stopped_at_a_checkpoint(out)
-    first_rows = _rows(out)
+def test_the_corrupt_checkpoint_hint_is_one_that_works(stopped, metrics_rows, capsys) -> None:
+    out = stopped
+    first_rows = metrics_rows(out, timing=False)
     (out / "checkpoint.npz").write_bytes(b"PK\x03\x04 cut off")
     assert main(["train", "--resume", str(out)]) == 2
     [line] = capsys.readouterr().err.strip().splitlines()
@@ -62,14 +59,13 @@ def test_the_corrupt_checkpoint_hint_is_one_that_works(tmp_path, capsys) -> None
     (out / "checkpoint.npz").unlink()
     assert main(["train", "--resume", str(out), "--no-progress"]) == 0
     assert RunDirectory(out).status()["state"] == "completed"
-    rows = _rows(out)
+    rows = metrics_rows(out, timing=False)
     assert [int(r["env_step"]) for r in rows] == list(range(100, 1001, 100))
     assert rows[: len(first_rows)] == first_rows  # the same seed from the start: the same rows
 
 
-def test_a_damaged_row_the_checkpoint_accounts_for_is_refused(tmp_path, capsys) -> None:
-    out = tmp_path / "run"
-    _stopped_at_a_checkpoint(out)
+def test_a_damaged_row_the_checkpoint_accounts_for_is_refused(stopped, capsys) -> None:
+    out = stopped
     text = (out / "metrics.csv").read_text()
     (out / "metrics.csv").write_text(text[: text.rindex(",")])  # the last row cut short
     before = _digests(out)

@@ -31,19 +31,12 @@ def _digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _rows(out: Path) -> int:
-    try:
-        return len((out / "metrics.csv").read_text().splitlines()) - 1
-    except FileNotFoundError:
-        return 0
-
-
-def test_a_live_run_refuses_a_second_train_force_and_resume(tmp_path) -> None:
+def test_a_live_run_refuses_a_second_train_force_and_resume(tmp_path, metrics_rows) -> None:
     out = tmp_path / "live"
     first = subprocess.Popen(_polyrl(*LONG, "--out", str(out)), stderr=subprocess.PIPE)
     try:
         deadline = time.monotonic() + 120
-        while _rows(out) < 1:
+        while not metrics_rows(out):
             assert first.poll() is None and time.monotonic() < deadline
             time.sleep(0.05)
         config = _digest(out / "config.json")
@@ -65,9 +58,9 @@ def test_a_live_run_refuses_a_second_train_force_and_resume(tmp_path) -> None:
             assert "Traceback" not in second.stderr
             assert first.poll() is None, name  # the live run goes on, its files untouched
             assert _digest(out / "config.json") == config
-        rows = _rows(out)
+        rows = len(metrics_rows(out))
         time.sleep(1.0)
-        assert _rows(out) > rows  # still training after --force was refused
+        assert len(metrics_rows(out)) > rows  # still training after --force was refused
     finally:
         first.send_signal(signal.SIGTERM)
         first.wait(timeout=120)

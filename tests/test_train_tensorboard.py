@@ -3,8 +3,6 @@ spread, and its settings as text and hparams (tensorboardX's public writer)."""
 
 from __future__ import annotations
 
-import csv
-
 import numpy as np
 import pytest
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
@@ -13,12 +11,12 @@ import polyrl
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
+def run(tmp_path_factory, tiny_run):
+    """A tiny run (tests/conftest.py) of 900 steps, evaluated twice on 3 episodes."""
     out = tmp_path_factory.mktemp("tb") / "run"
-    polyrl.train(
-        "Pendulum-v1", explorer="gaussian", agent="ddpg", preset="fast", steps=900, seed=1,
-        learning_starts=200, eval_every=450, eval_episodes=3, eval_max_steps=30,
-        log_every=150, hidden_sizes=(16,), batch_size=16, out=out, progress=False,
+    tiny_run(
+        out, explorer="gaussian", agent="ddpg", steps=900, seed=1, learning_starts=200,
+        eval_every=450, eval_episodes=3, eval_max_steps=30, log_every=150, hidden_sizes=(16,),
     )  # fmt: skip
     events = EventAccumulator(
         str(out / "tensorboard"), size_guidance={"scalars": 0, "histograms": 0, "tensors": 0}
@@ -37,11 +35,10 @@ def test_every_training_episode_is_logged_at_the_step_it_ended(run):
     assert len(returns) == 4 and all(-2000 < r < 0 for r in returns)
 
 
-def test_each_evaluation_has_its_spread_and_the_rows_scalars_match_metrics(run):
+def test_each_evaluation_has_its_spread_and_the_rows_scalars_match_metrics(run, metrics_rows):
     out, events = run
-    with open(out / "metrics.csv") as f:
-        evals = [(int(r["env_step"]), float(r["eval_return"])) for r in csv.DictReader(f)
-                 if r["eval_return"]]  # fmt: skip
+    rows = metrics_rows(out)
+    evals = [(int(r["env_step"]), float(r["eval_return"])) for r in rows if r["eval_return"]]
     means = [(e.step, e.value) for e in events.Scalars("eval/return_mean")]
     assert [s for s, _ in means] == [s for s, _ in evals] == [450, 900]
     np.testing.assert_allclose([v for _, v in means], [v for _, v in evals], rtol=1e-6)

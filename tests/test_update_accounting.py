@@ -6,39 +6,31 @@ import csv
 
 import pytest
 
-from polyrl.launch import start_run
 from polyrl.reporting.build import build_report
-from polyrl.settings import get_preset, resolve_config
 from polyrl.training.run_dir import ACCOUNTING_COLUMNS, RunDirectory
 
 # Algorithm 1 in two cycles of E = 200 exploration and T = 300 policy steps; both buffers
-# train once they hold more than 250 transitions.
+# train once they hold more than 250 transitions. Tiny runs (tests/conftest.py) otherwise.
 CYCLES = {
-    "env": "Pendulum-v1", "agent": "ddpg", "explorer": "polyrl", "steps": 1000, "seed": 0,
+    "agent": "ddpg", "explorer": "polyrl", "steps": 1000, "seed": 0,
     "exploration_steps": 200, "policy_steps": 300, "block_size": 100, "train_every": 50,
     "learning_starts": 250, "buffer_size": 1000, "exploration_buffer_size": 1000,
     "eval_every": 500, "eval_episodes": 1, "log_every": 100, "checkpoint_every": 500,
 }  # fmt: skip
 
 
-def _rows(path):
-    return list(csv.DictReader((path / "metrics.csv").open()))
-
-
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory):
+def runs(tmp_path_factory, tiny_run):
     root = tmp_path_factory.mktemp("accounting")
-    polyrl = root / "polyrl"
-    start_run(resolve_config(get_preset("fast"), {"loop": CYCLES}), polyrl, progress=False)
+    polyrl = tiny_run(root / "polyrl", **CYCLES).path
     plain = {**CYCLES, "explorer": "gaussian", "random_steps": 150}
-    gaussian = root / "gaussian"
-    start_run(resolve_config(get_preset("fast"), {"loop": plain}), gaussian, progress=False)
+    gaussian = tiny_run(root / "gaussian", **plain).path
     return polyrl, gaussian
 
 
-def test_algorithm_1_counts_its_updates_and_phases(runs):
+def test_algorithm_1_counts_its_updates_and_phases(runs, metrics_rows):
     polyrl, _ = runs
-    rows = _rows(polyrl)
+    rows = metrics_rows(polyrl)
     last = rows[-1]
     # B^e holds 300 and 400 after the second cycle's blocks of 100: 200 critic-only updates.
     # B^d passes 250 with the block that brings it to 300 (env step 500), then trains on
@@ -58,9 +50,9 @@ def test_algorithm_1_counts_its_updates_and_phases(runs):
     }
 
 
-def test_the_plain_loop_counts_its_random_steps_apart(runs):
+def test_the_plain_loop_counts_its_random_steps_apart(runs, metrics_rows):
     _, gaussian = runs
-    rows = _rows(gaussian)
+    rows = metrics_rows(gaussian)
     assert [r["phase"] for r in rows[:2]] == ["random", "train"]  # 150 random steps
     last = rows[-1]
     assert (int(last["steps_random"]), int(last["steps_train"])) == (150, 850)

@@ -1,0 +1,130 @@
+"""Shared fixtures: tiny runs, a run's metrics rows, strict JSON and small sweep files.
+
+Each fixture gives a function, built only from polyrl's public seams (``polyrl.train``,
+``polyrl.training.RunDirectory``), so that a test reads as what it checks. Those that
+need no folder of their own are session-scoped and so serve module-scoped fixtures too.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+import polyrl
+from polyrl.api import Run
+from polyrl.training import TIMING_COLUMNS, RunDirectory
+
+# The tiny Pendulum run of ``tiny_run``: the fast preset, 400 steps that train from step
+# 100 on, one evaluation episode of at most 50 steps at the end, a metrics row every 100
+# steps, networks of 16 x 16 trained on batches of 16, no progress bar.
+TINY_RUN: dict[str, Any] = {
+    "env": "Pendulum-v1",
+    "preset": "fast",
+    "steps": 400,
+    "learning_starts": 100,
+    "eval_every": 400,
+    "eval_episodes": 1,
+    "eval_max_steps": 50,
+    "log_every": 100,
+    "hidden_sizes": (16, 16),
+    "batch_size": 16,
+    "progress": False,
+}
+
+# The [base] of ``sweep_file``'s sweeps (preset fast): a few hundred steps, one evaluation
+# at the end (eval_every is steps unless given), checkpoints every 100 steps, Algorithm 1
+# in cycles of 100 + 100 steps, networks of 16 x 16 on batches of 16.
+TINY_SWEEP: dict[str, Any] = {
+    "steps": 300,
+    "eval_episodes": 1,
+    "eval_max_steps": 50,
+    "log_every": 100,
+    "checkpoint_every": 100,
+    "learning_starts": 50,
+    "train_every": 50,
+    "exploration_steps": 100,
+    "policy_steps": 100,
+}
+TINY_SWEEP_AGENT: dict[str, Any] = {"hidden_sizes": [16, 16], "batch_size": 16}
+
+
+def _given(defaults: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """``defaults`` updated by ``overrides``; a setting given as None is left out."""
+    return {k: v for k, v in {**defaults, **overrides}.items() if v is not None}
+
+
+@pytest.fixture(scope="session")
+def tiny_run() -> Callable[..., Run]:
+    """``tiny_run(out, **settings)``: train a tiny run into ``out`` with ``polyrl.train``
+    and return its ``polyrl.api.Run``.
+
+    The run is ``TINY_RUN`` (400 steps of Pendulum-v1, fast preset, 16 x 16 networks)
+    with ``settings`` over it: any keyword of ``polyrl.train`` (``explorer``, ``agent``,
+    ``seed``, ``callback``, ``env``, ...). A setting given as None is not passed, so that
+    the preset's value holds (``hidden_sizes=None``: the preset's networks)."""
+
+    def run(out: str | Path, **settings: Any) -> Run:
+        given = _given(TINY_RUN, settings)
+        return polyrl.train(given.pop("env"), out=out, **given)
+
+    return run
+
+
+@pytest.fixture(scope="session")
+def metrics_rows() -> Callable[..., list[dict[str, str]]]:
+    """``metrics_rows(out, timing=True)``: the rows of run directory ``out``'s metrics.csv
+    as ``RunDirectory(out).read_metrics()`` reads them (strings; no rows where there is no
+    file). ``timing=False`` drops ``TIMING_COLUMNS`` (sps, wall_time), the columns that
+    differ between two runs of one seed."""
+
+    def read(out: str | Path, *, timing: bool = True) -> list[dict[str, str]]:
+        rows = RunDirectory(out).read_metrics()
+        if timing:
+            return rows
+        return [{k: v for k, v in row.items() if k not in TIMING_COLUMNS} for row in rows]
+
+    return read
+
+
+@pytest.fixture(scope="session")
+def strict_json() -> Callable[[str | bytes], Any]:
+    """``strict_json(text)``: ``text`` parsed as RFC 8259 JSON, which has no NaN,
+    Infinity or -Infinity: ``json.loads`` reads those, this raises ValueError instead."""
+
+    def refuse(name: str) -> None:
+        raise ValueError(f"not standard JSON: {name}")
+
+    def loads(text: str | bytes) -> Any:
+        return json.loads(text, parse_constant=refuse)
+
+    return loads
+
+
+@pytest.fixture
+def sweep_file(tmp_path: Path) -> Callable[..., Path]:
+    """``sweep_file(grid, agent=None, **base)``: write a small sweep file,
+    tmp_path/sweep.toml, and return its path.
+
+    It is ``preset = "fast"``, a [base] of ``TINY_SWEEP`` with ``base`` over it
+    (``eval_every`` is ``steps`` unless given; a setting given as None is left out, to the
+    preset), a [base.agent] of ``TINY_SWEEP_AGENT`` with ``agent`` over it, and then the
+    [grid] table whose lines are ``grid``, as written."""
+
+    def write(grid: str, *, agent: dict[str, Any] | None = None, **base: Any) -> Path:
+        loop = _given(TINY_SWEEP, base)
+        loop.setdefault("eval_every", loop["steps"])
+        lines = ['preset = "fast"', "[base]"]
+        # JSON's numbers, strings, booleans and lists of them are TOML's too.
+        lines += [f"{key} = {json.dumps(value)}" for key, value in loop.items()]
+        lines.append("[base.agent]")
+        agent_values = _given(TINY_SWEEP_AGENT, agent or {})
+        lines += [f"{key} = {json.dumps(value)}" for key, value in agent_values.items()]
+        path = tmp_path / "sweep.toml"
+        path.write_text("\n".join(lines) + "\n[grid]\n" + grid)
+        return path
+
+    return write
