@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import re
 
+import pytest
+
 from polyrl.cli.main import main
 from polyrl.experiments.store import SweepStore
 
 
+@pytest.mark.slow
 def test_dry_run_lists_the_sparse_suite_and_estimates_from_timed_runs(tmp_path, capsys):
     out = tmp_path / "study"
     argv = ["benchmark", "sparse", "--budget", "small", "--dry-run", "--out", str(out)]
@@ -47,6 +50,7 @@ def test_unknown_suite_or_budget_is_refused_in_one_line_and_writes_nothing(tmp_p
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_a_tiny_navigation_study_completes_reports_and_resumes(tmp_path, capsys):
     out = tmp_path / "study"
     argv = ["benchmark", "navigation", "--seeds", "1", "--steps", "1000", "--out", str(out)]
@@ -67,6 +71,7 @@ def test_a_tiny_navigation_study_completes_reports_and_resumes(tmp_path, capsys)
     assert "(7 skipped as already done)" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_a_row_of_runs_csv_trains_the_same_run_again(tmp_path, capsys, monkeypatch):
     import csv
     import importlib.util

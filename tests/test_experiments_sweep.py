@@ -160,6 +160,7 @@ def test_sigkill_of_the_sweep_loses_no_completed_run_and_duplicates_none(
         assert steps == sorted(set(steps))  # no row written twice
 
 
+@pytest.mark.slow
 def test_ray_backend_runs_a_sweep_on_a_real_local_ray_instance(tmp_path, sweep_file):
     f = sweep_file('env = ["Pendulum-v1"]\nexplorer = ["gaussian"]\nseed = [0, 1]\n', steps=200)
     out = tmp_path / "sw"

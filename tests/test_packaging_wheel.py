@@ -9,9 +9,12 @@ import sys
 import zipfile
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_wheel_ships_py_typed_the_suites_and_the_license(tmp_path):
     # Build from a copy, so that the build's egg-info and build/ stay out of the checkout.
     project = tmp_path / "project"
