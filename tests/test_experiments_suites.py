@@ -8,7 +8,7 @@ from collections import Counter
 import pytest
 
 from polyrl.experiments import suites
-from polyrl.experiments.estimate import LearnerRate, makespan, run_seconds
+from polyrl.experiments.estimate import Job, LearnerRate, estimate_job, makespan
 from polyrl.experiments.suites import budget_names, load_suite, suite_names
 
 DDPG_STRATEGIES = {"polyrl", "polyrl-2021", "gaussian", "ou", "pink"}
@@ -126,19 +126,27 @@ def test_a_part_may_not_name_the_suites_axes_nor_repeat_a_run(tmp_path, monkeypa
 
 def test_the_estimate_adds_fixed_training_and_evaluation_costs_and_packs_the_workers():
     run = load_suite("navigation", "small", seeds=1, steps=20_000).runs[1]
-    rate = LearnerRate("ddpg", "off-policy", "polyrl/Maze2D-v0", 2000.0, 0.5, 10.0)
-    # 10 s fixed + 20000 / 2000 s training + 2 evaluations (every 10000) of 0.5 s.
-    assert run_seconds(run, rate, {"polyrl/Maze2D-v0": 1e-5}) == pytest.approx(21.0)
+    # 10 s fixed for a worker's first run of the kind, 1 s for a later one.
+    rate = LearnerRate("ddpg", "off-policy", "polyrl/Maze2D-v0", 2000.0, 0.5, 10.0, 1.0)
+    # Fixed + 20000 / 2000 s training + 2 evaluations (every 10000) of 0.5 s.
+    job = estimate_job(run, rate, {"polyrl/Maze2D-v0": 1e-5})
+    assert (job.first, job.later) == (pytest.approx(21.0), pytest.approx(12.0))
+    assert job.evaluation == pytest.approx(1.0)
     # Measured on a task whose step costs 1e-4 s less: every training step, and each of
     # an evaluation's 5 x 1000 steps at most, pays the difference.
-    other = LearnerRate("ddpg", "off-policy", "Other-v0", 2000.0, 0.5, 10.0)
+    other = LearnerRate("ddpg", "off-policy", "Other-v0", 2000.0, 0.5, 10.0, 1.0)
     costs = {"Other-v0": 1e-5, "polyrl/Maze2D-v0": 1.1e-4}
-    assert run_seconds(run, other, costs) == pytest.approx(
+    assert estimate_job(run, other, costs).first == pytest.approx(
         10 + 20_000 * (1 / 2000 + 1e-4) + 2 * (0.5 + 5000 * 1e-4)
     )
-    assert makespan([3.0, 3.0, 3.0], workers=2) == 6.0
-    assert makespan([5.0, 1.0, 1.0, 1.0], workers=2) == 5.0
-    assert makespan([2.0], workers=8) == 2.0 and makespan([], workers=2) == 0.0
+    a, b = ("ddpg", "off-policy", "A-v0"), ("sac", "off-policy", "A-v0")
+    assert makespan([Job(3.0, 3.0, a, 0.0)] * 3, workers=2) == 6.0
+    assert makespan([Job(5.0, 5.0, a, 0.0), *[Job(1.0, 1.0, a, 0.0)] * 3], workers=2) == 5.0
+    # Each worker pays the first-run cost once per kind: 10 + 1 on both workers, then a
+    # new kind costs its first run again.
+    assert makespan([Job(10.0, 1.0, a, 0.0)] * 4, workers=2) == 11.0
+    assert makespan([*[Job(10.0, 1.0, a, 0.0)] * 2, Job(7.0, 2.0, b, 0.0)], workers=2) == 17.0
+    assert makespan([Job(2.0, 2.0, a, 0.0)], workers=8) == 2.0 and makespan([], workers=2) == 0.0
 
 
 SENSITIVITY = {

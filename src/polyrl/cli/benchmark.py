@@ -115,8 +115,9 @@ def _print_estimate(estimate: Estimate, backend: str) -> None:
     for r in estimate.rates:
         print(
             f"  {r.agent} + {r.algorithm} on {r.env}: {r.sps:,.0f} training env steps/s, "
-            f"{r.eval_seconds:.1f} s per evaluation, {r.fixed_seconds:.1f} s per run "
-            "of start-up and compilation"
+            f"{r.eval_seconds:.1f} s per evaluation, {r.fixed_seconds:.1f} s of start-up and "
+            f"compilation for a worker's first run of it, {r.later_fixed_seconds:.1f} s for "
+            "each later one"
         )
     steps = ", ".join(f"{e} {s * 1e3:.3f} ms" for e, s in estimate.env_step_seconds.items())
     print(f"  one env step alone: {steps}")
@@ -124,6 +125,12 @@ def _print_estimate(estimate: Estimate, backend: str) -> None:
     print(
         f"estimated wall time: {_duration(estimate.seconds)} with {estimate.workers} "
         f"run(s) at a time{where}; other load on the machine makes it longer"
+    )
+    share = estimate.evaluation_seconds / max(estimate.run_seconds, 1e-9)
+    print(
+        f"evaluation: at most {share:.0%} of the runs' time (every run's eval_episodes x "
+        "eval_max_steps every eval_every steps); fewer episodes or a longer eval_every "
+        "cut it"
     )
 
 

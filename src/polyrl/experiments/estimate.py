@@ -1,19 +1,22 @@
 """How long a set of runs will take here: measured now, not assumed.
 
-One short timed run per learner and loop of the set (the first run of each, its budget cut
-to ``MEASURE_STEPS``), through the sweep's own worker, so it pays what a sweep's run pays:
-process start, JAX's import and compilation, training and evaluation. From its
-metrics.csv come
+Two short timed runs per learner and loop of the set (the first run of each, its budget
+cut to ``MEASURE_STEPS``), one after the other in one of the sweep's own worker processes
+(``worker_pool.RunProcess``), so that they pay what a sweep's runs pay: the first a
+worker's start, JAX's import and compilation; the second what a run pays after another
+of its kind in the same worker. From their metrics.csv come
 
 - the training rate (env steps per second, without compilation and evaluation: the
   ``sps`` column), over the second half of the run, when every buffer is learning;
 - the cost of one evaluation (its interval's wall time less its training time);
-- the fixed cost of a run: the process's wall time less its training and evaluations.
+- the fixed cost of a run, its wall time less its training and evaluations: of a worker's
+  first run of a learner, loop and task, and of any later one.
 
 Tasks differ from the measured one by their simulator's step: each task's env step is
 timed alone (random actions) and the difference added per env step. A run then costs
 fixed + steps / rate + evaluations, and the set's wall time is that of a pool of
-``workers`` taking runs in order (``polyrl.experiments.backends.LocalBackend``).
+``workers`` taking runs in order (``polyrl.experiments.backends.LocalBackend``), each
+worker paying the first-run cost once per learner, loop and task it meets.
 """
 
 from __future__ import annotations
@@ -26,13 +29,15 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import gymnasium
 import numpy as np
 
-from polyrl.experiments.backends import run_worker
+from polyrl.experiments.backends import COMPILE_CACHE, worker_environment
 from polyrl.experiments.grid import RunPoint
 from polyrl.experiments.store import SweepStore
+from polyrl.experiments.worker_pool import RunProcess
 
 MEASURE_STEPS = 2_000
 _LOG_EVERY = 250  # rows of the timed run; evaluations at half and at the end
@@ -48,7 +53,9 @@ class LearnerRate:
         env: the task it ran on.
         sps: training env steps per second (no compilation, no evaluation).
         eval_seconds: seconds one evaluation took (its episodes on ``env``).
-        fixed_seconds: seconds a run costs besides training and evaluation.
+        fixed_seconds: seconds a worker's first run of this kind costs besides training
+            and evaluation (the worker's start, imports, compilation).
+        later_fixed_seconds: the same of a run after another of its kind in the worker.
     """
 
     agent: str
@@ -57,6 +64,7 @@ class LearnerRate:
     sps: float
     eval_seconds: float
     fixed_seconds: float
+    later_fixed_seconds: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -65,6 +73,8 @@ class Estimate:
 
     seconds: float  # the set's wall time on ``workers``
     workers: int
+    evaluation_seconds: float  # of all the runs' time, in evaluations (an upper bound)
+    run_seconds: float  # all the runs' time, summed
     rates: list[LearnerRate]
     env_step_seconds: dict[str, float]  # env id -> seconds per simulator step
     measured_in: float  # seconds the measuring took
@@ -86,39 +96,56 @@ def estimate_wall_time(runs: list[RunPoint], workers: int, threads: int = 1) -> 
     for run in runs:
         first.setdefault(learner_key(run), run)
     with tempfile.TemporaryDirectory(prefix="polyrl-estimate-") as tmp:
-        rates = [_timed_run(run, Path(tmp), threads) for run in first.values()]
+        rates = [_timed_runs(run, Path(tmp), threads) for run in first.values()]
     envs = {run.config.loop.env for run in runs}
     costs = {env: env_step_seconds(env) for env in sorted(envs)}
     by_key = {(r.agent, r.algorithm): r for r in rates}
-    seconds = [run_seconds(run, by_key[learner_key(run)], costs) for run in runs]
+    jobs = [estimate_job(run, by_key[learner_key(run)], costs) for run in runs]
     return Estimate(
-        seconds=makespan(seconds, workers),
+        seconds=makespan(jobs, workers),
         workers=workers,
+        evaluation_seconds=sum(j.evaluation for j in jobs),
+        run_seconds=sum(j.later for j in jobs),
         rates=rates,
         env_step_seconds=costs,
         measured_in=time.perf_counter() - start,
     )
 
 
-def run_seconds(run: RunPoint, rate: LearnerRate, env_costs: dict[str, float]) -> float:
+@dataclass(frozen=True)
+class Job:
+    """One run's estimated seconds: as its worker's first of its kind, or as a later one;
+    ``kind`` is its learner, loop and task, ``evaluation`` its evaluations' share."""
+
+    first: float
+    later: float
+    kind: tuple[str, str, str]
+    evaluation: float
+
+
+def estimate_job(run: RunPoint, rate: LearnerRate, env_costs: dict[str, float]) -> Job:
     """One run's estimated seconds from its learner's rate and the tasks' step costs."""
     loop = run.config.loop
     extra = env_costs[loop.env] - env_costs.get(rate.env, env_costs[loop.env])
     evals = math.ceil(loop.steps / loop.eval_every)
     eval_steps = loop.eval_episodes * loop.eval_max_steps  # at most: episodes may end early
-    return (
-        rate.fixed_seconds
-        + loop.steps * (1.0 / rate.sps + extra)
-        + evals * max(rate.eval_seconds + eval_steps * extra, 0.0)
-    )
+    evaluation = evals * max(rate.eval_seconds + eval_steps * extra, 0.0)
+    body = loop.steps * (1.0 / rate.sps + extra) + evaluation
+    kind = (loop.agent, str(loop.algorithm), loop.env)
+    return Job(rate.fixed_seconds + body, rate.later_fixed_seconds + body, kind, evaluation)
 
 
-def makespan(seconds: list[float], workers: int) -> float:
-    """Wall time of a pool of ``workers`` taking jobs of ``seconds`` in order."""
-    free = [0.0] * max(1, min(workers, len(seconds)))
-    for s in seconds:
-        heapq.heappush(free, heapq.heappop(free) + s)
-    return max(free) if seconds else 0.0
+def makespan(jobs: list[Job], workers: int) -> float:
+    """Wall time of a pool of ``workers`` taking ``jobs`` in order, each worker paying a
+    job's first-run cost for the first job of each kind it takes."""
+    free = [(0.0, w) for w in range(max(1, min(workers, len(jobs))))]
+    seen: dict[int, set[tuple[str, str, str]]] = {w: set() for _, w in free}
+    for job in jobs:
+        at, worker = heapq.heappop(free)
+        cost = job.later if job.kind in seen[worker] else job.first
+        seen[worker].add(job.kind)
+        heapq.heappush(free, (at + cost, worker))
+    return max(at for at, _ in free) if jobs else 0.0
 
 
 def env_step_seconds(env_id: str) -> float:
@@ -137,27 +164,43 @@ def env_step_seconds(env_id: str) -> float:
         env.close()
 
 
-def _timed_run(run: RunPoint, root: Path, threads: int) -> LearnerRate:
-    point = _shortened(run)
-    store = SweepStore(root / point.name)
-    store.record([point], root / "estimate")
-    t0 = time.perf_counter()
-    code = run_worker(str(store.path), point.name, threads)
-    wall = time.perf_counter() - t0
-    if code != 0:
-        error = store.state(point.name).error or f"worker exit code {code}"
-        raise RuntimeError(f"the timed run of {point.name} failed: {error}")
-    rows = list(csv.DictReader(store.run_path(point.name).joinpath("metrics.csv").open()))
+def _timed_runs(run: RunPoint, root: Path, threads: int) -> LearnerRate:
+    """Two timed runs of ``run``'s kind, one after the other in one worker process."""
+    points = [_shortened(run, "timed"), _shortened(run, "timed-again")]
+    store = SweepStore(root / points[0].name)
+    store.record(points, root / "estimate")
+    process = RunProcess(str(store.path), worker_environment(threads, store.path / COMPILE_CACHE))
+    measured = []
+    try:
+        for point in points:
+            t0 = time.perf_counter()
+            code = process.run(point.name)
+            wall = time.perf_counter() - t0
+            if code != 0:
+                error = store.state(point.name).error or f"worker exit code {code}"
+                raise RuntimeError(f"the timed run of {point.name} failed: {error}")
+            metrics = store.run_path(point.name).joinpath("metrics.csv")
+            rows = list(csv.DictReader(metrics.open()))
+            measured.append(measured_rate(point.config.loop, rows, wall, MEASURE_STEPS // 2))
+    finally:
+        process.close()
+    first, later = measured
+    return dataclasses.replace(first, later_fixed_seconds=later.fixed_seconds)
+
+
+def measured_rate(loop: Any, rows: list[dict[str, str]], wall: float, late: int) -> LearnerRate:
+    """What a run of ``loop`` (its ``LoopConfig``) that took ``wall`` seconds measured, from
+    its metrics rows: its training rate over the env steps after ``late`` (when every buffer
+    is learning), the cost of one of its evaluations (its last, compiled already by the
+    one before it) and its fixed cost, the wall time less training and evaluations."""
     steps = np.array([int(float(r["env_step"])) for r in rows])
     sps = np.array([float(r["sps"]) for r in rows])
     wall_time = np.array([float(r["wall_time"]) for r in rows])
-    late = steps > MEASURE_STEPS // 2
     interval = np.diff(steps, prepend=0)
     busy = interval / sps
-    rate = float(interval[late].sum() / busy[late].sum())
-    # The last interval holds the second evaluation, compiled already by the first.
+    after = steps > late
+    rate = float(interval[after].sum() / busy[after].sum())
     eval_seconds = max(float(np.diff(wall_time)[-1] - busy[-1]), 0.0)
-    loop = point.config.loop
     evals = math.ceil(loop.steps / loop.eval_every)
     return LearnerRate(
         agent=loop.agent,
@@ -169,7 +212,7 @@ def _timed_run(run: RunPoint, root: Path, threads: int) -> LearnerRate:
     )
 
 
-def _shortened(run: RunPoint) -> RunPoint:
+def _shortened(run: RunPoint, prefix: str) -> RunPoint:
     """``run`` cut to MEASURE_STEPS, learning from the start and cycling twice."""
     loop = run.config.loop
     half = MEASURE_STEPS // 2
@@ -187,4 +230,4 @@ def _shortened(run: RunPoint) -> RunPoint:
         checkpoint_every=MEASURE_STEPS,
     )
     config = dataclasses.replace(run.config, loop=short)
-    return RunPoint(name=f"timed-{run.name}", point=run.point, config=config)
+    return RunPoint(name=f"{prefix}-{run.name}", point=run.point, config=config)
