@@ -6,17 +6,18 @@ polyrl's ``polyrl sweep`` against SB3 and SBX processes side by side.
         [--libraries polyrl sb3 sbx]
 
 The grid is explorers x seeds (4 runs by default), every run ``--steps`` env steps of the
-``fast`` preset (``polyrl.settings.presets.FAST``). polyrl runs it as one ``polyrl sweep``
-on the local backend with ``--workers`` runs at a time and ``--threads 1``. SB3 and SBX
-run the same grid as one process per run, ``--workers`` at a time, each started by this
+``fast`` preset (``polyrl.settings.presets.FAST``) with the suites' small-budget networks
+and batch ((64, 64), 64; ``--hidden 256 --batch 128`` is the fast preset's own). polyrl
+runs it as one ``polyrl sweep`` on the local backend with ``--workers`` runs at a time
+and ``--threads 1``. SB3 and SBX run the same grid as one process per run, ``--workers`` at a time, each started by this
 script (``_baseline_run.py``, which imports neither polyrl nor, for SB3, JAX) with the
 sweep backend's environment for one thread (``polyrl.experiments.backends.
 worker_environment``: OpenMP, BLAS and XLA limited to one thread) and
 ``torch.set_num_threads(1)``. Every process runs on the CPU.
 
 The SB3 and SBX runs take the fast preset's values where the two share a name, read
-from the config that polyrl resolves for the same run: DDPG (or TD3) with batch 128,
-actor and critic (256, 256), Adam 1e-3 for both, tau 0.005, gamma 0.99, a buffer of
+from the config that polyrl resolves for the same run: DDPG (or TD3) with the grid's
+batch and networks, Adam 1e-3 for both, tau 0.005, gamma 0.99, a buffer of
 10^5, updates from step 1000 on, and polyrl's ``train_every=50`` (50 env steps, then 50
 updates in one call) as ``train_freq=50, gradient_steps=50``. The explorers map to SB3's
 action noise: ``gaussian`` (sigma 0.1) to ``NormalActionNoise``, ``ou`` (theta 0.15, sigma
@@ -62,22 +63,30 @@ SWEEP = """\
 preset = "fast"
 [base]
 env = "{env}"
-agent = "{agent}"
 steps = {steps}
 eval_every = {steps}
 eval_episodes = 1
 checkpoint_every = {steps}
+[base.agent]
+name = "{agent}"
+hidden_sizes = {hidden}
+batch_size = {batch}
 [grid]
 explorer = {explorers}
 seed = {{ start = 0, stop = {seeds} }}
 """
 
 
-def run_config(env: str, agent: str, explorer: str, seed: int, steps: int) -> TrainConfig:
-    """The config polyrl's sweep resolves for one run of the grid (fast preset)."""
+def run_config(
+    env: str, agent: str, explorer: str, seed: int, steps: int, hidden: int = 0, batch: int = 0
+) -> TrainConfig:
+    """The config polyrl's sweep resolves for one run of the grid (fast preset; networks
+    (hidden, hidden) and ``batch`` in place of the preset's where given)."""
     loop = {"env": env, "agent": agent, "explorer": explorer, "seed": seed, "steps": steps}
     loop.update(eval_every=steps, eval_episodes=1, checkpoint_every=steps)
-    return resolve_config(get_preset("fast"), {"loop": loop})
+    sizes = {"hidden_sizes": (hidden, hidden)} if hidden else {}
+    sizes |= {"batch_size": batch} if batch else {}
+    return resolve_config(get_preset("fast"), {"loop": loop, "agent": sizes})
 
 
 def baseline_job(config: TrainConfig, library: str, out: Path) -> dict:
@@ -109,6 +118,12 @@ def baseline_job(config: TrainConfig, library: str, out: Path) -> dict:
     }
 
 
+def config_sizes(args: argparse.Namespace) -> tuple[tuple[int, ...], int]:
+    """The grid's networks and batch, as polyrl resolves them."""
+    config = run_config(args.env, args.agent, "gaussian", 0, 1, args.hidden, args.batch)
+    return config.agent.hidden_sizes, config.agent.batch_size
+
+
 def one_thread_environment() -> dict[str, str]:
     """The sweep backend's environment of a one-thread run, on the CPU."""
     return {**worker_environment(1), "JAX_PLATFORMS": "cpu"}
@@ -118,11 +133,12 @@ def polyrl_wall_seconds(args: argparse.Namespace, work: Path) -> float:
     """Wall seconds of ``polyrl sweep`` over the grid, ``args.workers`` runs at a time."""
     sweep = work / "sweep.toml"
     explorers = json.dumps(list(args.explorers))
-    sweep.write_text(
-        SWEEP.format(
-            env=args.env, agent=args.agent, steps=args.steps, explorers=explorers, seeds=args.seeds
-        )
-    )
+    hidden, batch = config_sizes(args)
+    text = SWEEP.format(
+        env=args.env, agent=args.agent, steps=args.steps, explorers=explorers,
+        seeds=args.seeds, hidden=list(hidden), batch=batch,
+    )  # fmt: skip
+    sweep.write_text(text)
     command = [sys.executable, "-m", "polyrl.cli.main", "sweep", str(sweep)]
     command += ["--out", str(work / "polyrl"), "--workers", str(args.workers)]
     command += ["--threads", "1", "--no-progress"]
@@ -146,7 +162,9 @@ def baseline_wall_seconds(library: str, args: argparse.Namespace, work: Path) ->
             explorer, seed = grid.pop(0)
             out = work / library / f"{explorer}-seed{seed}"
             out.mkdir(parents=True)
-            config = run_config(args.env, args.agent, explorer, seed, args.steps)
+            config = run_config(
+                args.env, args.agent, explorer, seed, args.steps, args.hidden, args.batch
+            )
             job = json.dumps(baseline_job(config, library, out))
             command = [sys.executable, str(Path(__file__).parent / "_baseline_run.py"), job]
             with open(out / "worker.log", "w") as log:  # the child keeps its own copy
@@ -207,6 +225,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seeds", type=at_least(1), default=2, help="seeds per explorer")
     parser.add_argument("--steps", type=at_least(1), default=5000, help="env steps per run")
     parser.add_argument("--workers", type=at_least(1), default=2, help="runs at a time")
+    parser.add_argument(
+        "--hidden", type=at_least(1), default=64,
+        help="width of the two hidden layers (the suites' small budgets: 64; fast: 256)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--batch", type=at_least(1), default=64,
+        help="minibatch size (the suites' small budgets: 64; fast: 128)",
+    )  # fmt: skip
     parser.add_argument("--repeats", type=at_least(1), default=3, help="interleaved studies")
     parser.add_argument(
         "--libraries",
@@ -222,7 +248,9 @@ def main(argv: list[str] | None = None) -> None:
         gym.spec(args.env)
     except gym.error.Error as error:
         parser.error(f"--env: {error}")
-    config = run_config(args.env, args.agent, args.explorers[0], 0, args.steps)
+    config = run_config(
+        args.env, args.agent, args.explorers[0], 0, args.steps, args.hidden, args.batch
+    )
     runs = len(args.explorers) * args.seeds
     total_steps = runs * args.steps
 

@@ -38,6 +38,11 @@ def test_a_baseline_run_gets_the_fast_presets_settings(tmp_path):
     assert job["steps"] == 3000 and job["seed"] == 1 and job["eval_episodes"] == 1
     assert job["threads"] == 1
     assert job["explorer_params"] == {"theta": 0.15, "sigma": 0.3, "dt": 0.01}
+    # The grid's networks and batch, where given, for both sides alike.
+    small = study.baseline_job(
+        study.run_config("Hopper-v5", "ddpg", "ou", 1, 3000, 64, 32), "sb3", tmp_path
+    )
+    assert small["hidden_sizes"] == [64, 64] and small["batch_size"] == 32
 
 
 def test_the_explorers_map_to_sb3_action_noise_with_their_parameters():
