@@ -5,15 +5,15 @@ polyrl's ``polyrl sweep`` against SB3 and SBX processes side by side.
         [--explorers gaussian ou] [--seeds 2] [--steps 5000] [--workers 2] [--repeats 3]
         [--libraries polyrl sb3 sbx]
 
-The grid is explorers x seeds (4 runs by default), every run ``--steps`` env steps of the
-``fast`` preset (``polyrl.settings.presets.FAST``) with the suites' small-budget networks
-and batch ((64, 64), 64; ``--hidden 256 --batch 128`` is the fast preset's own). polyrl
-runs it as one ``polyrl sweep`` on the local backend with ``--workers`` runs at a time
-and ``--threads 1``. SB3 and SBX run the same grid as one process per run, ``--workers`` at a time, each started by this
-script (``_baseline_run.py``, which imports neither polyrl nor, for SB3, JAX) with the
-sweep backend's environment for one thread (``polyrl.experiments.backends.
-worker_environment``: OpenMP, BLAS and XLA limited to one thread) and
-``torch.set_num_threads(1)``. Every process runs on the CPU.
+The grid is explorers x seeds (4 runs by default), every run ``--steps`` env steps of
+the ``fast`` preset (``polyrl.settings.presets.FAST``) with the suites' small-budget
+networks and batch ((64, 64), 64; ``--hidden 256 --batch 128`` is the fast preset's
+own). polyrl runs it as one ``polyrl sweep`` on the local backend with ``--workers``
+runs at a time and ``--threads 1``. SB3 and SBX run the same grid as one process per
+run, ``--workers`` at a time, each started by this script (``_baseline_run.py``, which
+imports neither polyrl nor, for SB3, JAX) with the sweep backend's environment for one
+thread (``polyrl.experiments.backends.worker_environment``: OpenMP, BLAS and XLA limited
+to one thread) and ``torch.set_num_threads(1)``. Every process runs on the CPU.
 
 The SB3 and SBX runs take the fast preset's values where the two share a name, read
 from the config that polyrl resolves for the same run: DDPG (or TD3) with the grid's
