@@ -61,7 +61,7 @@ def sb3_arguments(config: TrainConfig) -> SB3Arguments:
     if agent == "sb3-trpo":
         kwargs["learning_rate"] = learner.critic_lr
         return SB3Arguments(kwargs, None, {})
-    kwargs["learning_rate"] = learner.critic_lr  # the one rate: check_resolved
+    kwargs["learning_rate"] = learner.critic_lr  # the one rate: sb3_learners.one_learning_rate
     kwargs.update(
         tau=learner.tau,
         learning_starts=loop.learning_starts,
