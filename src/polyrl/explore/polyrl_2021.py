@@ -37,6 +37,16 @@ _TINY = 1e-24
 _LARGEST_STATE = 1e60
 
 
+def every_row(rows: np.ndarray, batch_size: int) -> np.ndarray | slice:
+    """``rows`` (sorted, without repeats) as the slice of every row where it names them all.
+
+    Reading through a slice gives views where an index array gives copies: the same
+    numbers in the same layout, so every result is the same to the last bit, at a
+    fraction of the cost of the copies for the one-env batch every training run has.
+    """
+    return slice(None) if rows.size == batch_size else rows
+
+
 class StateChainStats:
     """Running statistics of the state trajectory of B chains (see the module docstring).
 
@@ -77,6 +87,7 @@ class StateChainStats:
 
         Uses the statistics before ``x`` arrives; see the module docstring.
         """
+        rows = every_row(rows, self.count.size)
         m = self.count[rows].astype(np.float64)
         alpha = m / (m + 1.0) ** 2
         beta = 1.0 / (m + 1.0)
@@ -109,7 +120,7 @@ class StateChainStats:
         more = ~first
         if not more.any():
             return
-        r, xs = rows[more], x[more]
+        r, xs = (every_row(rows, self.count.size), x) if more.all() else (rows[more], x[more])
         m = self.count[r].astype(np.float64)
         gap = xs - self.centre[r]
         # The running update of mean and variance (Welford), exact for every m >= 1.
@@ -234,7 +245,7 @@ class PolyRL2021Explorer(Strategy):
 
     def act(self, policy_action: np.ndarray, obs: np.ndarray) -> np.ndarray:
         x = np.asarray(obs, dtype=np.float64).reshape(self.batch_size, -1)
-        if not np.all(np.isfinite(x)) or np.any(np.abs(x) > _LARGEST_STATE):
+        if not np.abs(x).max() <= _LARGEST_STATE:  # NaN compares False: refused too
             raise ValueError(
                 f"obs must be finite and within ±{_LARGEST_STATE:g} (the fourth powers of "
                 f"state bonds must not overflow), got values up to {np.max(np.abs(x))!r}"
@@ -253,13 +264,15 @@ class PolyRL2021Explorer(Strategy):
         judged = self.exploring & (stats.bonds >= self.min_bonds)
         stop = np.zeros(self.batch_size, dtype=bool)
         if judged.any():
-            rows = np.flatnonzero(judged)
-            delta_rg2, lower, upper = stats.bounds(rows, x[rows], self.delta)
+            judged_rows = np.flatnonzero(judged)
+            rows = every_row(judged_rows, self.batch_size)
+            delta_rg2, lower, upper = stats.bounds(judged_rows, x[rows], self.delta)
             bond = np.linalg.norm(x[rows] - stats.last[rows], axis=1)
             stalled = bond <= self.stall_fraction * stats.b1[rows]
             outside = (delta_rg2 < lower) | (delta_rg2 > upper) | (stats.cos1[rows] <= 0.0)
             stop[rows] = outside | stalled
-        stats.add(all_rows[self.exploring], x[self.exploring])
+        everyone = self.exploring.all()
+        stats.add(all_rows[self.exploring], x if everyone else x[self.exploring])
         if stop.any():
             self.exits += stop
             self.exploring &= ~stop
