@@ -16,8 +16,10 @@ preset, networks (64, 64) and batch 64, or --hidden 32 --batch 32), one thread:
   one training call for all S. It leaves out what a run does besides (evaluation,
   logging, checkpoints), so its figure is an upper bound of what such a mode could give.
 
-The ratio is (S seeds together, env steps per second over all seeds) over (one seed at a
-time). polyrl builds such a mode only if it pays at least 1.3x on the suites' settings
+The prototype also runs with one seed, so that what vmapping itself gives (S seeds against
+one in the same lean loop) is told apart from what the lean loop gives (one seed in it
+against polyrl's whole run). The ratios are env steps per second over all seeds. polyrl
+builds such a mode only if it pays at least 1.3x on the suites' settings
 (docs/benchmarks.md says what was measured).
 """
 
@@ -136,12 +138,15 @@ def main(argv: list[str] | None = None) -> None:
         flush=True,
     )
     together_sps(config, args.seeds)  # compiles the vmapped calls
+    together_sps(config, 1)
     for repeat in range(args.repeats):
         alone = statistics.median(one_at_a_time_sps(config, args.seeds))
+        lean = together_sps(config, 1)
         joint = together_sps(config, args.seeds)
         print(
-            f"repeat {repeat + 1}: one seed at a time {alone:.0f} env steps/s, "
-            f"{args.seeds} together {joint:.0f} (all seeds): {joint / alone:.2f}x",
+            f"repeat {repeat + 1}: polyrl one seed at a time {alone:.0f} env steps/s; the "
+            f"prototype with one seed {lean:.0f}, with {args.seeds} together {joint:.0f} (all "
+            f"seeds): {joint / alone:.2f}x polyrl's, {joint / lean:.2f}x one seed in it",
             flush=True,
         )
 
