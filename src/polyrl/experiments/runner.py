@@ -118,10 +118,11 @@ def run_sweep(
 
 
 def _wait_for(store: SweepStore, pending: set[cf.Future], bar: tqdm) -> None:
-    """Wait for the runs of ``pending``, drawing the sweep's progress as it changes."""
-    shown = None
+    """Wait for the runs of ``pending``, drawing the sweep's progress as it changes; each
+    poll reads the runs' status files alone (the manifest's names are read once)."""
+    shown, names = None, store.names()
     while True:
-        counts = Counter(s.state for s in store.states())
+        counts = Counter(s.state for s in store.states(names))
         now = (counts["completed"], counts["running"], counts["failed"])
         if now != shown:  # redraw on change; tqdm ticks the elapsed time itself
             shown = now

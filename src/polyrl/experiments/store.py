@@ -127,8 +127,9 @@ class SweepStore:
             error=status.get("error"),
         )
 
-    def states(self) -> list[RunState]:
-        return [self.state(n) for n in self.names()]
+    def states(self, names: list[str] | None = None) -> list[RunState]:
+        """The state of each run (of ``names``; by default every run of the manifest)."""
+        return [self.state(n) for n in (self.names() if names is None else names)]
 
     def is_locked(self, name: str) -> bool:
         """Whether a live process holds this run's lock."""
