@@ -192,7 +192,9 @@ def test_a_copy_beside_its_sweep_adds_no_seed_and_timing_alone_makes_no_differen
     assert seeds_line(out) == "Seeds per method: gaussian + ddpg: 2, polyrl + ddpg: 2."
 
 
-def test_one_config_and_seed_with_different_results_is_kept_and_flagged(runs, tmp_path, capsys):
+def test_one_config_and_seed_with_different_results_is_counted_once_and_flagged(
+    runs, tmp_path, capsys
+):
     def edited(rows):
         last = [r for r in rows if r["eval_return"] not in ("", "nan")][-1]
         last["eval_return"] = str(float(last["eval_return"]) + 100.0)
@@ -205,9 +207,10 @@ def test_one_config_and_seed_with_different_results_is_kept_and_flagged(runs, tm
     flag = f"same config and seed, different results: {run}, {altered}"
     assert f"polyrl report: warning: {flag}\n" in captured.err
     assert "counted once" not in captured.out
-    assert seeds_line(out) == "Seeds per method: gaussian + ddpg: 2."
+    assert seeds_line(out) == "Seeds per method: gaussian + ddpg: 1."
     md, html = (out / "report.md").read_text(), (out / "report.html").read_text()
     assert f"- {flag}" in md and f"<li>{flag}</li>" in html
+    assert "the first listed is counted, the others are not" in md
     assert "Warning: some runs share one config and seed but differ in results" in md
 
 
@@ -230,3 +233,41 @@ def test_report_refuses_an_out_that_cannot_be_a_folder_and_writes_nothing(
     assert (tmp_path / "afile").read_text() == "keep me"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "cwd"]
     assert list(here.iterdir()) == []
+
+
+def test_a_report_sets_aside_each_run_with_a_bad_file_and_counts_the_good_ones(
+    runs, tmp_path, capsys
+):
+    root = tmp_path / "runs"
+    shutil.copytree(runs, root)
+
+    def cell(rows):
+        rows[-1]["eval_return"] = "abc"
+
+    copy_run(runs / "gaussian-0", root / "bad-cell", cell)
+    short = copy_run(runs / "gaussian-0", root / "short-row")
+    lines = (short / "metrics.csv").read_text().splitlines()
+    (short / "metrics.csv").write_text("\n".join([*lines[:-1], lines[-1].rsplit(",", 3)[0]]) + "\n")
+    (copy_run(runs / "gaussian-1", root / "status-list") / "status.json").write_text("[]")
+    (copy_run(runs / "gaussian-1", root / "config-list") / "config.json").write_text(
+        '{"config": []}'
+    )
+    part = copy_run(runs / "polyrl-0", root / "bad-part") / "exploration" / "part-00000.npz"
+    np.savez(part, action=np.array([object()], dtype=object), allow_pickle=True)
+    out = tmp_path / "report"
+    assert main(["report", str(root), "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    reasons = {
+        "bad-cell": "metrics.csv is unreadable (ValueError: row ",
+        "short-row": "fewer cells than the header",
+        "status-list": "status.json is not a JSON object",
+        "config-list": "config.json is corrupt",
+        "bad-part": "holds object data",
+    }
+    md = (out / "report.md").read_text()
+    for name, reason in reasons.items():
+        line = next(ln for ln in err.splitlines() if f"{root / name}:" in ln)
+        assert line.startswith("polyrl report: skipped ") and reason in line, line
+        assert f"- {root / name}: " in md
+    assert "4 completed runs on 1 task(s)" in md
+    assert seeds_line(out) == "Seeds per method: gaussian + ddpg: 2, polyrl + ddpg: 2."

@@ -4,6 +4,7 @@ planted pickle never runs."""
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 import math
@@ -319,6 +320,16 @@ def test_a_learner_made_for_other_spaces_is_refused():
     state = get_learner("td3").init(jax.random.PRNGKey(0), SPEC, config_for("td3"))
     other = AgentSpec(obs_dim=4, action_dim=2, action_low=(-1.0, -1.0), action_high=(1.0, 1.0))
     template = get_learner("td3").init(jax.random.PRNGKey(0), other, config_for("td3"))
+    # The first array the file holds for other spaces is refused, before the spec is reached.
+    with pytest.raises(
+        ValueError,
+        match=r"^state\.actor_params\..*kernel: the file holds a float32 array of shape "
+        r"\(3, 256\) where the run's state holds a float32 array of shape \(4, 256\)$",
+    ):
+        _round_trip(state, template)
+    # Arrays that fit, a spec that differs (another action box): refused at the spec.
+    wider = dataclasses.replace(SPEC, action_high=tuple(2 * h for h in SPEC.action_high))
+    template = get_learner("td3").init(jax.random.PRNGKey(0), wider, config_for("td3"))
     with pytest.raises(
         ValueError, match=r"^state\.spec: the file's AgentSpec\(obs_dim=3, .* the template's "
     ):

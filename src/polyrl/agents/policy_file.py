@@ -35,11 +35,14 @@ from flax import serialization
 from polyrl import atomic
 from polyrl.agents.base import AgentSpec
 from polyrl.agents.networks import DeterministicActor, GaussianActor, scale_to_box
+from polyrl.agents.policy_metadata import (
+    FORMAT,
+    FORMAT_VERSION,
+    check_params_size,
+    read_metadata,
+)
 from polyrl.agents.registry import get_learner, learner_names
 from polyrl.version import __version__
-
-FORMAT = "polyrl-policy"
-FORMAT_VERSION = 1
 
 # Which policy of a run -> the name its files have in the run directory.
 RUN_POLICIES: dict[str, str] = {"final": "policy-final", "best": "policy-best"}
@@ -259,28 +262,6 @@ def policy_stem(path: str | os.PathLike) -> Path:
     return path.with_suffix("") if path.suffix in _SUFFIXES else path
 
 
-def _read_metadata(json_path: Path) -> dict[str, Any]:
-    try:
-        metadata = json.loads(json_path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as err:
-        raise ValueError(f"{json_path} cannot be read as a policy file: {err}") from None
-    if not isinstance(metadata, dict) or metadata.get("format") != FORMAT:
-        raise ValueError(f"{json_path} is not a polyrl policy file (no format {FORMAT!r})")
-    version = metadata.get("format_version")
-    if version != FORMAT_VERSION:
-        raise ValueError(
-            f"{json_path} has policy format version {version!r}; this polyrl "
-            f"({__version__}) reads version {FORMAT_VERSION}"
-        )
-    learner = metadata.get("learner")
-    if learner not in _ACTORS:
-        raise ValueError(
-            f"{json_path} names learner {learner!r}; policy files hold one of "
-            f"{', '.join(sorted(_ACTORS))}"
-        )
-    return metadata
-
-
 def _same_shapes(template: Any, params: Any) -> bool:
     shapes = jax.tree.map(lambda a: (np.shape(a), np.asarray(a).dtype), params)
     expected = jax.tree.map(lambda a: (np.shape(a), np.asarray(a).dtype), template)
@@ -303,26 +284,16 @@ def load_policy(path: str | os.PathLike) -> Policy:
     for needed in (json_path, params_path):
         if not needed.is_file():
             raise ValueError(f"{str(path)!r} is not a policy file: {needed} does not exist")
-    metadata = _read_metadata(json_path)
-    try:
-        spec = AgentSpec(
-            obs_dim=int(metadata["obs_dim"]),
-            action_dim=int(metadata["action_dim"]),
-            action_low=tuple(float(x) for x in metadata["action_low"]),
-            action_high=tuple(float(x) for x in metadata["action_high"]),
-        )
-        hidden_sizes = tuple(int(h) for h in metadata["hidden_sizes"])
-        env_id, env_kwargs = str(metadata["env_id"]), dict(metadata["env_kwargs"])
-        extra = dict(metadata.get("extra", {}))
-    except (KeyError, TypeError, ValueError) as err:
-        raise ValueError(f"{json_path} is corrupt: {type(err).__name__}: {err}") from None
+    metadata = read_metadata(json_path, _ACTORS)
+    check_params_size(params_path, metadata)
     data = params_path.read_bytes()
-    if hashlib.sha256(data).hexdigest() != metadata.get("params_sha256"):
+    if hashlib.sha256(data).hexdigest() != metadata.params_sha256:
         raise ValueError(
             f"{params_path} does not belong to {json_path}: its SHA-256 differs from the "
             "one the JSON records (the two were written by different saves)"
         )
-    actor, _ = _ACTORS[metadata["learner"]](spec, hidden_sizes)
+    spec, hidden_sizes = metadata.spec, metadata.hidden_sizes
+    actor, _ = _ACTORS[metadata.learner](spec, hidden_sizes)
     template = actor.init(jax.random.PRNGKey(0), jnp.zeros((1, spec.obs_dim), jnp.float32))
     try:
         params = serialization.from_bytes(template, data)
@@ -332,17 +303,17 @@ def load_policy(path: str | os.PathLike) -> Policy:
         ) from None
     if not _same_shapes(template, params):
         raise ValueError(
-            f"{params_path} holds parameters of other shapes than the {metadata['learner']} "
+            f"{params_path} holds parameters of other shapes than the {metadata.learner} "
             f"actor {json_path} describes (hidden sizes {list(hidden_sizes)}, "
             f"obs_dim {spec.obs_dim}, action_dim {spec.action_dim})"
         )
     return Policy(
-        learner=metadata["learner"],
+        learner=metadata.learner,
         spec=spec,
         hidden_sizes=hidden_sizes,
         params=params,
-        env_id=env_id,
-        env_kwargs=env_kwargs,
-        extra=extra,
+        env_id=metadata.env_id,
+        env_kwargs=metadata.env_kwargs,
+        extra=metadata.extra,
         path=json_path,
     )

@@ -25,6 +25,8 @@ def run(args: argparse.Namespace) -> int:
 
     out = require_output_dir("--out", args.out)
     report = build_report(list(args.paths), out)
+    for path, reason in report.skipped:
+        print(f"polyrl report: skipped {path}: {reason}", file=sys.stderr)
     for copy, kept in report.duplicates:
         print(f"counted once: {copy} duplicates {kept} (same config, seed and results)")
     for group in report.conflicts:

@@ -18,7 +18,8 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from polyrl.checks import require_choice
 from polyrl.integrations import SB3_MODEL
 from polyrl.integrations.sb3_learners import SB3_LEARNERS
-from polyrl.integrations.sb3_models import AGENTS
+from polyrl.integrations.sb3_model_file import load_model
+from polyrl.settings import TrainConfig
 from polyrl.training.run_dir import RunDirectory
 
 
@@ -99,12 +100,18 @@ class SB3Policy:
 def load_sb3_policy(run_dir: str | os.PathLike) -> SB3Policy:
     """The trained model of the SB3 run in ``run_dir``.
 
+    The model is loaded without unpickling anything from model.zip
+    (``polyrl.integrations.sb3_model_file``), so a run directory from anyone is safe to
+    load.
+
     Raises:
-        ValueError: where ``run_dir`` has no config.json naming an SB3 agent, or no
-            model.zip (runs from before SB3 runs saved their model have none).
+        ValueError: where ``run_dir`` has no config.json naming an SB3 agent, no
+            model.zip (runs from before SB3 runs saved their model have none), or a
+            model.zip that ``sb3_model_file.load_model`` refuses.
     """
     run = RunDirectory(run_dir)
-    loop = run.read_config().get("loop", {})
+    data = run.read_config()
+    loop = data.get("loop", {}) if isinstance(data, dict) else {}
     agent = require_choice("SB3 agent of the run", str(loop.get("agent")), SB3_LEARNERS)
     path = run.file(SB3_MODEL)
     if not path.is_file():
@@ -112,11 +119,12 @@ def load_sb3_policy(run_dir: str | os.PathLike) -> SB3Policy:
             f"{run.path} is an {agent} run without {SB3_MODEL}: its model was not saved "
             "(SB3 runs save it when training completes)"
         )
-    model = AGENTS[agent].load(path, device="cpu")
+    config = TrainConfig.from_dict(data)
+    model = load_model(path, config)  # nothing in the file is unpickled
     return SB3Policy(
         model,
         learner=agent,
-        env_id=str(loop["env"]),
+        env_id=config.loop.env,
         path=path,
-        env_kwargs=loop.get("env_kwargs", {}),
+        env_kwargs=dict(config.loop.env_kwargs),
     )

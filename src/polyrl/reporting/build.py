@@ -71,7 +71,7 @@ def build_report(paths: list[Path], out: Path, *, study: StudyPage | None = None
     runs = distinct.runs
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    explorations = load_exploration_runs(paths)
+    explorations = load_exploration_runs(paths, skipped)
     doc = Document("polyrl report")
     if study is not None:
         write_opening(doc, out, study, found, explorations)
@@ -91,8 +91,8 @@ def build_report(paths: list[Path], out: Path, *, study: StudyPage | None = None
     )
     if distinct.conflicts:
         doc.paragraph(
-            "Warning: some runs share one config and seed but differ in results; both "
-            "are counted, see Conflicting runs below."
+            "Warning: some runs share one config and seed but differ in results; each "
+            "such seed is counted once, by the first run found, see Conflicting runs below."
         )
     for task in sorted(by_task):
         task_section(doc, task, by_task[task], out)
@@ -135,8 +135,9 @@ def _set_aside_runs(doc: Document, skipped: list[tuple[Path, str]], distinct: Di
     doc.heading("Conflicting runs")
     if distinct.conflicts:
         doc.paragraph(
-            "Runs of one config and seed that differ in results; each is counted, since "
-            "neither can be preferred (a run that does not reproduce, or edited files):"
+            "Runs of one config and seed that differ in results (a run that does not "
+            "reproduce, or edited files); the first listed is counted, the others are not, "
+            "so that no seed counts twice:"
         )
         doc.bullets([conflict_message(group) for group in distinct.conflicts])
     else:

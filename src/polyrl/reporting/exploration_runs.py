@@ -56,27 +56,45 @@ def is_exploration_run(path: Path) -> bool:
 
 
 def read_exploration_run(path: Path) -> ExplorationRecord | None:
-    """The completed exploration run in ``path``; None where it has not completed."""
+    """The completed exploration run in ``path``; None where it has not completed.
+
+    Raises:
+        ValueError: naming the file, where one of its files cannot be read.
+    """
     run_dir = RunDirectory(path)
-    try:
-        status = run_dir.status() or {}
-    except ValueError:
-        return None
+    status = run_dir.status() or {}
     if status.get("state") != "completed":
         return None
     config = run_dir.read_config()
     data = run_dir.read_exploration()
-    trace = ExplorationTrace(
-        data["actions"], data["states"], data["positions"], data["episode_start"]
-    )
-    return ExplorationRecord(
-        path, config["env"], config["explorer"], dict(config.get("explorer_params", {})),
-        int(config["steps"]), int(config.get("seed", 0)), trace,
-    )  # fmt: skip
+    try:
+        trace = ExplorationTrace(
+            data["actions"], data["states"], data["positions"], data["episode_start"]
+        )
+        return ExplorationRecord(
+            path, config["env"], config["explorer"], dict(config.get("explorer_params", {})),
+            int(config["steps"]), int(config.get("seed", 0)), trace,
+        )  # fmt: skip
+    except (KeyError, TypeError, ValueError) as err:
+        raise ValueError(f"{path}: its config.json or exploration.npz is corrupt ({err})") from None
 
 
-def load_exploration_runs(paths: list[Path]) -> list[ExplorationRecord]:
+def load_exploration_runs(
+    paths: list[Path], skipped: list[tuple[Path, str]] | None = None
+) -> list[ExplorationRecord]:
     """The completed pure-exploration runs under ``paths`` (run or sweep directories), in
-    the order ``find_run_dirs`` finds them."""
-    found = (read_exploration_run(d) for d in find_run_dirs(paths) if is_exploration_run(d))
-    return [record for record in found if record is not None]
+    the order ``find_run_dirs`` finds them; one whose files cannot be read is left out, and
+    added to ``skipped`` as (path, reason) where that is given."""
+    records = []
+    for d in find_run_dirs(paths):
+        if not is_exploration_run(d):
+            continue
+        try:
+            record = read_exploration_run(d)
+        except ValueError as err:
+            if skipped is not None:
+                skipped.append((d, str(err)))
+            continue
+        if record is not None:
+            records.append(record)
+    return records

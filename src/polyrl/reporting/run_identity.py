@@ -46,10 +46,10 @@ class DistinctRuns:
     """Runs with their copies dropped.
 
     Attributes:
-        runs: one record per distinct (run id, results), in the order found.
+        runs: one record per run id (config and seed), the first found, in the order found.
         duplicates: (dropped copy, the run kept in its place), one pair per copy.
         conflicts: groups of paths (2 or more) whose runs share one config and seed but
-            differ in results; every run of a group is in ``runs``.
+            differ in results; the first of a group is in ``runs``, the others are not.
     """
 
     runs: list[RunRecord]
@@ -58,7 +58,8 @@ class DistinctRuns:
 
 
 def distinct_runs(runs: Sequence[RunRecord]) -> DistinctRuns:
-    """Drop copies of one run and flag one config and seed with different results."""
+    """Drop copies of one run, and count one config and seed once where its runs differ
+    in results: the first found is kept and every result is flagged."""
     kept: list[RunRecord] = []
     duplicates: list[tuple[Path, Path]] = []
     # run id -> results digest -> the record kept for it
@@ -69,8 +70,9 @@ def distinct_runs(runs: Sequence[RunRecord]) -> DistinctRuns:
         if first is not None:
             duplicates.append((r.path, first.path))
             continue
+        if not outcomes:  # a seed counts once: later runs that disagree are only flagged
+            kept.append(r)
         outcomes[r.results] = r
-        kept.append(r)
     conflicts = [
         [r.path for r in outcomes.values()] for outcomes in seen.values() if len(outcomes) > 1
     ]

@@ -10,7 +10,6 @@ directories are found by content (``polyrl.reporting.run_identity``).
 from __future__ import annotations
 
 import csv
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -101,41 +100,40 @@ def load_runs(paths: list[Path]) -> tuple[list[RunRecord], list[tuple[Path, str]
 
 
 def _read_run(d: Path) -> tuple[RunRecord | None, str]:
+    """The run in ``d`` and "", or None and why it is skipped: a run's files may come from
+    anyone, so whatever is wrong with one of them sets that run aside, naming the file."""
     try:
-        status = json.loads((d / "status.json").read_text(encoding="utf-8"))
-    except FileNotFoundError:
+        status = RunDirectory(d).status()
+    except ValueError as err:
+        return None, str(err)
+    if status is None:
         return None, "no status.json"
-    except (OSError, ValueError) as err:
-        return None, f"unreadable status.json ({err})"
     if status.get("state") != "completed":
         return None, f"run {status.get('state', 'in an unknown state')}"
     try:
-        config = json.loads((d / "config.json").read_text(encoding="utf-8"))["config"]
+        config = RunDirectory(d).read_config()
         loop = config["loop"]
+        identity = (str(loop["env"]), str(loop["explorer"]), str(loop["agent"]), int(loop["seed"]))
+    except (ValueError, KeyError, TypeError) as err:
+        return None, f"{d / 'config.json'} is corrupt ({type(err).__name__}: {err})"
+    try:
         rows = list(csv.DictReader((d / "metrics.csv").read_text(encoding="utf-8").splitlines()))
-    except (OSError, ValueError, KeyError) as err:
-        return None, f"unreadable config.json or metrics.csv ({err})"
-    steps, returns = [], []
-    episodes, episode_return, previous = 0, 0.0, 0
-    for row in rows:
-        value = row.get("eval_return", "")
-        if value not in ("", "nan") and math.isfinite(float(value)):
-            steps.append(int(float(row["env_step"])))
-            returns.append(float(value))
-        # A row's train_return is the mean over the episodes ended in its interval.
-        count = int(float(row.get("episode") or previous))
-        ended, previous = count - previous, count
-        mean = row.get("train_return", "")
-        if ended > 0 and mean not in ("", "nan"):
-            episodes, episode_return = episodes + ended, episode_return + float(mean) * ended
+        steps, returns, episodes, episode_return = _evaluations(rows)
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        return None, f"{d / 'metrics.csv'} is unreadable ({type(err).__name__}: {err})"
     if not steps:
         return None, "no evaluation in metrics.csv"
+    try:
+        RunDirectory(d).check_exploration()
+    except (OSError, ValueError) as err:
+        return None, f"exploration record unreadable ({err})"
+    env, explorer, agent, seed = identity
     return RunRecord(
         path=d,
-        env=loop["env"],
-        explorer=loop["explorer"],
-        agent=loop["agent"],
-        seed=int(loop["seed"]),
+        env=env,
+        explorer=explorer,
+        agent=agent,
+        seed=seed,
         config=config,
         eval_steps=np.asarray(steps),
         eval_returns=np.asarray(returns),
@@ -144,6 +142,31 @@ def _read_run(d: Path) -> tuple[RunRecord | None, str]:
         training_episodes=episodes,
         accounting={c: _number(rows[-1].get(c)) for c in ACCOUNTING_COLUMNS},
     ), ""
+
+
+def _evaluations(rows: list[dict[str, str]]) -> tuple[list[int], list[float], int, float]:
+    """(evaluation steps, their returns, training episodes ended, their summed return)
+    from metrics.csv's rows; raises ValueError, naming the row, for a cell that is not a
+    number and a row shorter than the header."""
+    steps, returns = [], []
+    episodes, episode_return, previous = 0, 0.0, 0
+    for line, row in enumerate(rows, start=2):
+        if None in row.values():
+            raise ValueError(f"row {line} has fewer cells than the header")
+        try:
+            value = row.get("eval_return", "")
+            if value not in ("", "nan") and math.isfinite(float(value)):
+                steps.append(int(float(row["env_step"])))
+                returns.append(float(value))
+            # A row's train_return is the mean over the episodes ended in its interval.
+            count = int(float(row.get("episode") or previous))
+            ended, previous = count - previous, count
+            mean = row.get("train_return", "")
+            if ended > 0 and mean not in ("", "nan"):
+                episodes, episode_return = episodes + ended, episode_return + float(mean) * ended
+        except ValueError as err:
+            raise ValueError(f"row {line}: {err}") from None
+    return steps, returns, episodes, episode_return
 
 
 def _number(cell: str | None) -> float | None:

@@ -44,6 +44,7 @@ import jax
 import numpy as np
 
 from polyrl import atomic, replay
+from polyrl.bounded_read import MiB, read_npz
 from polyrl.training.run_dir import LEGACY_CHECKPOINT
 from polyrl.training.state_decoding import decode
 from polyrl.training.state_encoding import encode
@@ -51,6 +52,11 @@ from polyrl.training.state_encoding import encode
 FORMAT = "polyrl-checkpoint"
 VERSION = 2
 META = "__meta__"  # the npz entry holding the JSON text
+META_CAP = 16 * MiB  # a checkpoint's JSON is ~10 kB; its config and skeleton do not grow
+# A checkpoint holds what its run holds: a fresh state's arrays, its buffers full, and
+# strategies' state, which can grow past its fresh size; the budget doubles the first two
+# for that and adds a floor for small runs.
+_GROWTH, _FLOOR = 2, 64 * MiB
 _ZIP_MAGIC = b"PK\x03\x04"  # how every .npz (a zip archive) starts
 _RESTART = "delete it to restart the run from the beginning"
 
@@ -84,6 +90,7 @@ def unpack_buffer(packed: dict[str, Any]) -> replay.ReplayState:
 
 
 _BUFFER_ARRAYS = ("obs", "action", "reward", "next_obs", "terminated")
+_PACKED_KEYS = {"capacity", "count", "cursor", "arrays"}  # a buffer as pack_buffer gives it
 
 
 def save(path: str | Path, config: dict[str, Any], state: Any) -> None:
@@ -112,7 +119,7 @@ def load(path: str | Path, config: dict[str, Any], template: Any) -> Any | None:
     """
     path = Path(path)
     try:
-        arrays = _read_arrays(path)
+        arrays = _read_arrays(path, _GROWTH * _full_bytes(template) + _FLOOR)
     except FileNotFoundError:
         legacy = path.with_name(LEGACY_CHECKPOINT)
         if legacy.exists():
@@ -122,7 +129,8 @@ def load(path: str | Path, config: dict[str, Any], template: Any) -> Any | None:
                 f"could run code), so it is not read: {_RESTART}"
             ) from None
         return None
-    except Exception as err:  # a damaged zip or npy raises any of several error types
+    except Exception as err:  # a damaged zip or npy raises any of several error types, a
+        # member over the budget a ValueError naming it (polyrl.bounded_read)
         raise ValueError(_corrupt(path, err)) from None
     if META not in arrays:
         raise ValueError(f"{str(path)!r} is not a polyrl checkpoint (it has no {META})")
@@ -151,14 +159,34 @@ def load(path: str | Path, config: dict[str, Any], template: Any) -> Any | None:
         ) from None
 
 
-def _read_arrays(path: Path) -> dict[str, np.ndarray]:
-    """Every entry of the .npz at ``path``, read without pickle."""
+def _read_arrays(path: Path, max_bytes: int) -> dict[str, np.ndarray]:
+    """Every entry of the .npz at ``path``, read without pickle, each checked before it is
+    decompressed (``polyrl.bounded_read``): the arrays within ``max_bytes`` together, the
+    JSON within ``META_CAP``."""
     with open(path, "rb") as f:
         if f.read(len(_ZIP_MAGIC)) != _ZIP_MAGIC:
-            raise ValueError("not an .npz archive")
-        f.seek(0)
-        with np.load(f, allow_pickle=False) as data:
-            return {name: data[name] for name in data.files}
+            raise ValueError(f"{str(path)!r} is not an .npz archive")
+    return read_npz(path, max_bytes, {META: META_CAP})
+
+
+def _full_bytes(template: Any) -> int:
+    """The bytes of ``template``'s arrays, with its packed buffers counted full."""
+    _, arrays = encode(template)
+    return sum(a.nbytes for a in arrays.values()) + _buffer_bytes(template)
+
+
+def _buffer_bytes(node: Any) -> int:
+    """The bytes of the packed buffers in ``node`` (dicts and lists of them), full."""
+    if isinstance(node, dict) and set(node) == _PACKED_KEYS:
+        rows = (np.asarray(a) for a in node["arrays"].values())
+        return int(node["capacity"]) * sum(
+            a.dtype.itemsize * int(np.prod(a.shape[1:])) for a in rows
+        )
+    if isinstance(node, dict):
+        return sum(_buffer_bytes(v) for v in node.values())
+    if isinstance(node, (list, tuple)):
+        return sum(_buffer_bytes(v) for v in node)
+    return 0
 
 
 def _parse_meta(meta: np.ndarray) -> Any:

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from polyrl import atomic
+from polyrl.bounded_read import npz_headers, read_npz
 from polyrl.training.tensorboard_events import TensorBoardEvents
 from polyrl.version import __version__
 
@@ -65,6 +66,9 @@ RUN_FILES = (
 )
 TENSORBOARD = "tensorboard"
 EXPLORATION_PARTS = "exploration"  # a training run's exploration, in parts
+# An exploration row is one env step: its observation, action, 2-D position and counters,
+# 1.5 kB for Humanoid's 348 observations; 8 KiB holds observations of about 2,000 floats.
+EXPLORATION_ROW_CAP = 8 * 1024
 
 METRICS_COLUMNS = (
     "env_step",  # env steps so far, every phase included
@@ -150,13 +154,17 @@ class RunDirectory:
     # --- status ---------------------------------------------------------------------------
 
     def status(self) -> dict[str, Any] | None:
-        """The contents of status.json, or None where there is none."""
+        """The contents of status.json, or None where there is none; raises ValueError,
+        naming the file, where it is not a readable JSON object."""
         try:
-            return json.loads(self.file(STATUS).read_text(encoding="utf-8"))
+            status = json.loads(self.file(STATUS).read_text(encoding="utf-8"))
         except FileNotFoundError:
             return None
         except (OSError, ValueError) as err:
             raise ValueError(f"{self.file(STATUS)} cannot be read: {err}") from None
+        if not isinstance(status, dict):
+            raise ValueError(f"{self.file(STATUS)} is not a JSON object: {type(status).__name__}")
+        return status
 
     def write_status(self, state: str, **details: Any) -> None:
         """``state`` is one of ``STATES``; ``details`` such as env_step, error."""
@@ -265,15 +273,49 @@ class RunDirectory:
 
     def read_exploration(self) -> dict[str, np.ndarray]:
         """The run's exploration arrays: exploration.npz, or the parts joined in order
-        (empty where the run recorded none)."""
-        paths = [self.file(EXPLORATION)] if self.file(EXPLORATION).exists() else []
-        chunks = []
-        for path in paths or self._exploration_parts():
-            with np.load(path, allow_pickle=False) as data:
-                chunks.append({k: data[k] for k in data.files})
+        (empty where the run recorded none), once ``check_exploration`` has passed."""
+        budget = self.check_exploration()
+        chunks = [read_npz(path, budget) for path in self._exploration_files()]
         if not chunks:
             return {}
         return {k: np.concatenate([c[k] for c in chunks]) for k in chunks[0]}
+
+    def check_exploration(self) -> int:
+        """Check the exploration record from its archives' headers alone: every part holds
+        the same arrays (names, dtypes, sizes past the first axis, rows alike within a
+        part) and all together fit the run's budget (``EXPLORATION_ROW_CAP`` a step).
+        Returns the budget, in bytes.
+
+        Raises:
+            ValueError: one line naming the file and the array, for anything else.
+        """
+        budget = self._exploration_budget()
+        first: dict[str, tuple[tuple[int, ...], np.dtype]] | None = None
+        for path in self._exploration_files():
+            headers = npz_headers(path, budget)
+            rows = {shape[0] if shape else None for shape, _ in headers.values()}
+            kinds = {k: (shape[1:], dtype) for k, (shape, dtype) in headers.items()}
+            if len(rows) > 1 or None in rows:
+                raise ValueError(f"{path}: its arrays do not have one row per step each")
+            if first is not None and kinds != first:
+                raise ValueError(f"{path} holds other arrays than the record's first part")
+            first = kinds
+            budget -= sum(int(np.prod(s)) * d.itemsize for s, d in headers.values())
+        return self._exploration_budget()
+
+    def _exploration_files(self) -> list[Path]:
+        if self.file(EXPLORATION).exists():
+            return [self.file(EXPLORATION)]
+        return self._exploration_parts()
+
+    def _exploration_budget(self) -> int:
+        """The most bytes a run's exploration record may hold: one row of at most
+        ``EXPLORATION_ROW_CAP`` per env step of the run's config."""
+        config = self.read_config()
+        steps = config.get("loop", config).get("steps") if isinstance(config, dict) else None
+        if not isinstance(steps, int) or isinstance(steps, bool) or steps < 1:
+            raise ValueError(f"{self.file(CONFIG)} gives no number of steps: {steps!r}")
+        return steps * EXPLORATION_ROW_CAP
 
     def _exploration_parts(self) -> list[Path]:
         return sorted(self.file(EXPLORATION_PARTS).glob("part-*.npz"))

@@ -13,6 +13,7 @@ import dataclasses
 from collections.abc import Mapping
 from typing import Any
 
+import jax
 import numpy as np
 
 from polyrl.training.state_format import (
@@ -85,6 +86,7 @@ class _Decoder:
         a = self.arrays.get(key) if isinstance(key, str) else None
         if not isinstance(a, np.ndarray) or a.dtype.kind not in ARRAY_KINDS:
             raise _malformed(path, f"array {key!r} missing or not a bool or numeric array")
+        _check_fits(a, template, path)
         return a
 
     def _scalar(self, node: dict, template: Any, path: str) -> np.generic:
@@ -241,6 +243,25 @@ _HANDLERS = {
     "seed_sequence": _Decoder._seed_sequence,
     "ref": _Decoder._ref,
 }
+
+
+def _check_fits(a: np.ndarray, template: Any, path: str) -> None:
+    """An array restored where the template holds one has its dtype, its number of
+    dimensions and its size in each, except where the template's is 0: a fresh run holds
+    some arrays empty until data arrives (buffers packed to 0 rows, statistics sized by the
+    first observation), and the byte budget of the read bounds those."""
+    if not isinstance(template, (np.ndarray, np.generic, jax.Array)):
+        return
+    want = np.dtype(template.dtype)
+    shape = tuple(template.shape)
+    fits = a.ndim == len(shape) and all(t in (0, n) for n, t in zip(a.shape, shape, strict=False))
+    if a.dtype != want or not fits:
+        expected = "(" + ", ".join("any" if t == 0 else str(t) for t in shape)
+        expected += ",)" if len(shape) == 1 else ")"
+        raise ValueError(
+            f"{path}: the file holds a {a.dtype} array of shape {a.shape} where the run's "
+            f"state holds a {want} array of shape {expected}"
+        )
 
 
 def _describe(node: Any) -> str:
