@@ -286,3 +286,27 @@ def test_a_policy_msgpack_larger_than_its_network_is_refused_before_it_is_read(
     rc, err, rss = run_cli("evaluate", str(run / "policy-final.json"), "--episodes", "1")
     refused_in_one_line(rc, err, "policy-final.msgpack", "10 GiB", "it is not read")
     assert rss < GiB
+
+
+# --- what a killed writer leaves --------------------------------------------------------
+
+
+def test_temporary_files_of_a_killed_writer_go_at_the_next_resume_and_force(
+    checkpointed, tmp_path, tiny_run
+):
+    run = tmp_path / "run"
+    shutil.copytree(checkpointed, run)
+    left = [
+        run / ".checkpoint.npz.0123456789abcdef.tmp",
+        run / ".metrics.csv.fedcba9876543210.tmp",
+        run / "exploration" / ".part-00009.npz.00112233aabbccdd.tmp",
+    ]
+    kept = [run / ".notes.tmp", run / "checkpoint.npz.0123456789abcdef.tmp"]  # not ours
+    for path in left + kept:
+        path.write_bytes(b"x" * 100)
+    polyrl.resume(run, progress=False)
+    assert [p.exists() for p in left] == [False] * 3 and all(p.exists() for p in kept)
+    for path in left:
+        path.write_bytes(b"x")
+    tiny_run(run, explorer="gaussian", force=True)
+    assert [p.exists() for p in left] == [False] * 3 and all(p.exists() for p in kept)

@@ -25,6 +25,7 @@ from polyrl.settings import TrainConfig
 from polyrl.settings.explore_config import ExploreConfig
 from polyrl.settings.learners import JAX, declaration
 from polyrl.training.exploration_run import run_exploration
+from polyrl.training.interruption import signals_held
 from polyrl.training.lifecycle import RunResult
 from polyrl.training.run_dir import CONFIG, RunDirectory
 from polyrl.training.run_lock import held
@@ -84,7 +85,8 @@ def start_run(
         if run_dir.holds_run_files() and not force:
             raise ValueError(_occupied(run_dir))
         family = FAMILIES[config.family]
-        return family.start(config, run_dir, force=force, progress=progress, callback=callback)
+        with signals_held():  # from its first file on, a signal interrupts the run cleanly
+            return family.start(config, run_dir, force=force, progress=progress, callback=callback)
 
 
 def resume_run(out: str | Path, *, progress: bool = True, callback: Any = None) -> RunResult:
@@ -109,7 +111,8 @@ def resume_run(out: str | Path, *, progress: bool = True, callback: Any = None) 
             )
         if config.to_dict() != config_dict:
             raise ValueError(f"{run_dir.file(CONFIG)} does not hold a resolved config")
-        return resume(config, run_dir, progress=progress, callback=callback)
+        with signals_held():
+            return resume(config, run_dir, progress=progress, callback=callback)
 
 
 def run_sweep_point(config: TrainConfig | ExploreConfig, out: str | Path) -> Any:

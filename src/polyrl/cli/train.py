@@ -99,6 +99,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     # Imported here, not at the top: `polyrl train --help` must not wait for the layers.
+    from polyrl.training.interruption import signals_held
+
+    # From here on a signal is held for the run to take, not raised in whatever start-up
+    # code it lands in (JAX's import, say, where a KeyboardInterrupt can be lost).
+    with signals_held():
+        return _train(args)
+
+
+def _train(args: argparse.Namespace) -> int:
     from polyrl.api import resume, train_from_layers
 
     values = _given_settings(args)

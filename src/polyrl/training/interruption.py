@@ -50,6 +50,10 @@ class RunInterrupted(KeyboardInterrupt):
         text += f" at env step {self.env_step}"
         if not self.resumable:
             return text + f"; it keeps no checkpoint: train it again with --force --out {self.path}"
+        if self.env_step == 0:  # stopped as it started: nothing to keep, nothing lost
+            return (
+                text + f" (before its first step); start it with: polyrl train --resume {self.path}"
+            )
         if self.resumes_from == self.env_step:
             text += ", checkpointed there"
         elif self.resumes_from is not None:
@@ -90,14 +94,52 @@ class StopRequest:
         self.deadline = time.monotonic() + BOUNDARY_WAIT_S
 
 
+# Signals that came while a run was starting (``signals_held``), for its loop to take.
+_HELD = StopRequest()
+_holding = False  # whether a signals_held block is open (blocks nest: the outer one holds)
+
+
+@contextlib.contextmanager
+def signals_held() -> Iterator[None]:
+    """SIGINT and SIGTERM are recorded, not raised, for the ``with`` block: a run's start
+    (its first files, its envs, compilation) is not cut at an arbitrary line, where a
+    KeyboardInterrupt may be lost (one raised in a garbage-collection callback is printed
+    and dropped) or leave status.json saying running. The run's loop takes a recorded
+    signal over when its own handlers are set (``stop_on_signals``) and stops at once,
+    status interrupted (one that comes after the loop, while the run's last files are
+    written, is dropped: the run has completed). A second signal raises at once, as in a
+    run. Blocks nest: the outermost holds (``polyrl train`` holds from its first line,
+    ``polyrl.launch`` from a run's). Outside the main thread, where Python sets no
+    handlers, the block runs as it is."""
+    global _holding
+    if _holding or threading.current_thread() is not threading.main_thread():
+        yield  # held already by an outer block (the command's), or not settable here
+        return
+    previous = {s: signal.getsignal(s) for s in SIGNALS}
+    for s in SIGNALS:
+        signal.signal(s, lambda signum, _frame: _HELD.ask(signum))
+    _holding = True
+    try:
+        yield
+    finally:
+        _holding = False
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        _HELD.signal_name = None
+
+
 @contextlib.contextmanager
 def stop_on_signals(request: StopRequest) -> Iterator[None]:
     """SIGINT and SIGTERM go to ``request`` during the ``with`` block; the handlers from
-    before come back after it. Python lets only the main thread set handlers, so a run in
-    another thread leaves them as they are."""
+    before come back after it. A signal ``signals_held`` recorded is taken over: the run
+    stops at once. Python lets only the main thread set handlers, so a run in another
+    thread leaves them as they are."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    if _HELD.requested:
+        request.signal_name, request.deadline = _HELD.signal_name, time.monotonic()
+        _HELD.signal_name = None
     previous = {s: signal.getsignal(s) for s in SIGNALS}
     for s in SIGNALS:
         signal.signal(s, lambda signum, _frame: request.ask(signum))

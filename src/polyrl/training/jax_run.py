@@ -93,6 +93,7 @@ def resume(
     """
     status = run_dir.status() or {}
     env, evaluator = _build_envs(config)
+    run_dir.remove_temporaries()  # of the writes a kill cut short
     try:
         state = _restored(config, run_dir, env)
     except BaseException:

@@ -24,6 +24,7 @@ import io
 import json
 import math
 import platform
+import re
 import shutil
 import traceback
 from importlib import metadata
@@ -65,6 +66,8 @@ RUN_FILES = (
     "evaluation.json",
 )
 TENSORBOARD = "tensorboard"
+# A temporary file of an atomic write (polyrl.atomic) or of an SB3 model's save.
+_TEMPORARY = re.compile(r"\.[^/]+\.[0-9a-f]{16}\.tmp|\.model\.zip\.[^/]+\.zip")
 EXPLORATION_PARTS = "exploration"  # a training run's exploration, in parts
 # An exploration row is one env step: its observation, action, 2-D position and counters,
 # 1.5 kB for Humanoid's 348 observations; 8 KiB holds observations of about 2,000 floats.
@@ -186,11 +189,24 @@ class RunDirectory:
         return any(self.file(name).exists() for name in (*RUN_FILES, *folders))
 
     def clear(self) -> None:
-        """Remove this directory's run files (and only those)."""
+        """Remove this directory's run files (and only those), and the temporary files a
+        killed writer left of them."""
+        self.remove_temporaries()
         for name in RUN_FILES:
             self.file(name).unlink(missing_ok=True)
         shutil.rmtree(self.file(TENSORBOARD), ignore_errors=True)
         shutil.rmtree(self.file(EXPLORATION_PARTS), ignore_errors=True)
+
+    def remove_temporaries(self) -> None:
+        """Remove what writers killed mid-write left beside the run's files and parts: the
+        temporary files of ``polyrl.atomic`` (``.NAME.<16 hex>.tmp``) and of an SB3 model's
+        save (``.model.zip.*.zip``). Only the process holding the run's lock writes here,
+        so none of them is being written."""
+        for folder in (self.path, self.file(EXPLORATION_PARTS)):
+            if folder.is_dir():
+                for path in folder.iterdir():
+                    if _TEMPORARY.fullmatch(path.name) and path.is_file():
+                        path.unlink(missing_ok=True)
 
     # --- config ---------------------------------------------------------------------------
 
