@@ -310,3 +310,30 @@ def test_temporary_files_of_a_killed_writer_go_at_the_next_resume_and_force(
         path.write_bytes(b"x")
     tiny_run(run, explorer="gaussian", force=True)
     assert [p.exists() for p in left] == [False] * 3 and all(p.exists() for p in kept)
+
+
+# --- output folders that cannot be ----------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("out", "message"),
+    [
+        # Refused by permission as a user, by the attempt to make a file as root.
+        ("/proc/x", "cannot be written"),
+        ("/proc", "cannot be written"),
+        ("/sys/kernel/x", "cannot be written"),
+        ("LONG/run", "has a folder name of 300 bytes; this filesystem takes names of up to 255"),
+    ],
+)
+def test_an_out_where_no_file_can_be_made_is_refused_in_one_line(
+    checkpointed, tmp_path, capsys, out, message
+):
+    out = out.replace("LONG", str(tmp_path / ("a" * 300)))
+    for argv in (
+        ["report", str(checkpointed), "--out", out],
+        ["train", "--env", "Pendulum-v1", "--steps", "10", "--out", out],
+    ):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert "\n" not in err and message in err and f"--out {out!r}" in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []

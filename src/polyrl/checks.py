@@ -9,6 +9,7 @@ from __future__ import annotations
 import difflib
 import math
 import os
+import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -113,13 +114,37 @@ def require_output_dir(name: str, value: str | os.PathLike) -> Path:
         raise ValueError(
             f"{name} {text!r} lies under {str(existing)!r}, which is a file, not a folder"
         )
+    where = "" if existing == path else f" (its nearest existing parent {str(existing)!r})"
     if not os.access(existing, os.W_OK | os.X_OK):
-        where = "" if existing == path else f" (its nearest existing parent {str(existing)!r})"
         raise ValueError(
             f"{name} {text!r} cannot be written: no write permission{where}, or a "
             "read-only filesystem; choose another path"
         )
+    _require_short_names(name, text, path, existing)
+    try:  # root passes os.access everywhere, and /proc or /sys take no files: try one
+        with tempfile.TemporaryFile(dir=existing):
+            pass
+    except OSError as err:
+        raise ValueError(
+            f"{name} {text!r} cannot be written: a file cannot be made there{where} "
+            f"({err.strerror or err}); choose another path"
+        ) from None
     return path
+
+
+def _require_short_names(name: str, text: str, path: Path, existing: Path) -> None:
+    """Refuse a folder name longer than the filesystem's limit (255 bytes on most)."""
+    try:
+        limit = os.pathconf(existing, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        limit = 255
+    new_parts = path.parts[len(existing.parts) :] if existing != Path(".") else path.parts
+    for part in new_parts:
+        if len(os.fsencode(part)) > limit:
+            raise ValueError(
+                f"{name} {text!r} has a folder name of {len(os.fsencode(part))} bytes; "
+                f"this filesystem takes names of up to {limit}"
+            )
 
 
 def _visible(path: Path) -> bool:
