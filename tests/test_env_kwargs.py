@@ -201,9 +201,12 @@ def test_a_sweep_takes_a_kwargs_table_and_kwargs_as_axes(probe, tmp_path):
     [
         ("no_such_module:ProbeConstant-v0", "cannot import module 'no_such_module'"),
         ("json:NoSuchEnv-v0", "unknown env 'NoSuchEnv-v0' after importing 'json'"),
+        ("raises_on_import:Env-v0", "importing module 'raises_on_import' raised RuntimeError: no"),
     ],
 )
-def test_a_module_id_that_registers_nothing_is_refused(env, message, tmp_path, capsys):
+def test_a_module_id_that_registers_nothing_is_refused(env, message, tmp_path, capsys, monkeypatch):
+    (tmp_path / "raises_on_import.py").write_text("raise RuntimeError('no')\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
     out = tmp_path / "never"
     assert main(["train", "--env", env, *TINY, "--out", str(out)]) == 2
     assert message in capsys.readouterr().err

@@ -28,6 +28,10 @@ def check_env_id(env_id: str) -> None:
             importlib.import_module(module)
         except ImportError as err:
             raise ValueError(f"env {env_id!r}: cannot import module {module!r}: {err}") from None
+        except Exception as err:  # the module's own code failed: say so in one line
+            raise ValueError(
+                f"env {env_id!r}: importing module {module!r} raised {type(err).__name__}: {err}"
+            ) from None
     if name in gym.registry:
         return
     close = difflib.get_close_matches(name, list(gym.registry), n=3, cutoff=0.6)
