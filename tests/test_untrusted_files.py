@@ -337,3 +337,14 @@ def test_an_out_where_no_file_can_be_made_is_refused_in_one_line(
         err = capsys.readouterr().err.strip()
         assert "\n" not in err and message in err and f"--out {out!r}" in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_a_seed_beyond_int64_is_refused_before_anything_is_written(tmp_path, capsys, tiny_run):
+    out = tmp_path / "run"
+    for seed in (2**63, 2**64):
+        assert main(["train", "--env", "Pendulum-v1", "--seed", str(seed), "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err == f"polyrl train: error: seed must be an integer in [0, 2**63 - 1], got {seed}"
+    assert not out.exists()
+    # The largest seed trains to the end, its TensorBoard hyperparameters written.
+    assert tiny_run(out, explorer="gaussian", seed=2**63 - 1).env_step == 400

@@ -74,6 +74,19 @@ def require_int_at_least(name: str, value: int, minimum: int) -> int:
     return int(value)
 
 
+# The largest seed: what an int64 holds, as TensorBoard's hyperparameters and torch's
+# generator take it (numpy's SeedSequence would take any size).
+MAX_SEED = 2**63 - 1
+
+
+def require_seed(name: str, value: int) -> int:
+    """Return ``value`` if it is an integer in [0, ``MAX_SEED``]."""
+    seed = require_int_at_least(name, value, 0)
+    if seed > MAX_SEED:
+        raise ValueError(f"{name} must be an integer in [0, 2**63 - 1], got {value!r}")
+    return seed
+
+
 def require_choice(name: str, value: str, choices: Iterable[str]) -> str:
     """Return ``value`` if it is one of ``choices``; else name the closest valid ones."""
     options = list(choices)

@@ -7,7 +7,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from polyrl.checks import require_int_at_least, require_positive
+from polyrl.checks import require_int_at_least, require_positive, require_seed
 from polyrl.envs.kwargs import check_env_kwargs_values
 from polyrl.envs.making import check_env
 from polyrl.explore import make_params
@@ -43,7 +43,7 @@ class ExploreConfig:
         set_ = object.__setattr__
         set_(self, "env_kwargs", check_env_kwargs_values(self.env_kwargs))
         set_(self, "steps", require_int_at_least("steps", self.steps, 2))
-        set_(self, "seed", require_int_at_least("seed", self.seed, 0))
+        set_(self, "seed", require_seed("seed", self.seed))
         set_(self, "state_cell", require_positive("cell", self.state_cell))
         check_env(self.env, self.env_kwargs)
 

@@ -7,7 +7,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from polyrl.checks import require_int_at_least, require_non_negative
+from polyrl.checks import require_int_at_least, require_non_negative, require_seed
 from polyrl.envs.kwargs import check_env_kwargs_values
 from polyrl.settings.choice import choose
 
@@ -84,6 +84,7 @@ class LoopConfig:
         set_(self, "env_kwargs", check_env_kwargs_values(self.env_kwargs))
         for name, minimum in _INT_MINIMA.items():
             set_(self, name, require_int_at_least(name, getattr(self, name), minimum))
+        set_(self, "seed", require_seed("seed", self.seed))
         # The run's choices, made in one place for every path (polyrl.settings.choice).
         chosen = choose(self.agent, self.explorer, self.algorithm, self.random_steps)
         for name in ("agent", "explorer", "algorithm", "random_steps"):
