@@ -348,3 +348,17 @@ def test_a_seed_beyond_int64_is_refused_before_anything_is_written(tmp_path, cap
     assert not out.exists()
     # The largest seed trains to the end, its TensorBoard hyperparameters written.
     assert tiny_run(out, explorer="gaussian", seed=2**63 - 1).env_step == 400
+
+
+def test_an_out_inside_another_run_directory_is_refused(checkpointed, tmp_path, capsys):
+    run = tmp_path / "run"
+    shutil.copytree(checkpointed, run)
+    before = sorted(p.name for p in run.iterdir())
+    inner = run / "tensorboard" / "inner"
+    assert main(["train", "--env", "Pendulum-v1", "--steps", "10", "--out", str(inner)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        f"polyrl train: error: --out {str(inner)!r} lies inside the run directory "
+        f"{str(run.resolve())!r}; choose a folder outside it"
+    )
+    assert sorted(p.name for p in run.iterdir()) == before and not inner.exists()

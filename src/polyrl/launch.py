@@ -81,6 +81,7 @@ def start_run(
     stops the run cleanly: status completed, with ``stopped`` saying why, and resumable.
     """
     run_dir = RunDirectory(out)
+    _refuse_nested(run_dir.path)
     with held(run_dir.path, "--out"):  # a live run is refused before its files are read
         if run_dir.holds_run_files() and not force:
             raise ValueError(_occupied(run_dir))
@@ -124,6 +125,17 @@ def run_sweep_point(config: TrainConfig | ExploreConfig, out: str | Path) -> Any
     if (Path(out) / CONFIG).exists() and FAMILIES[config.family].resume is not None:
         return resume_run(out, progress=False)
     return start_run(config, out, force=True, progress=False)
+
+
+def _refuse_nested(path: Path) -> None:
+    """Refuse a run directory inside another run's: clearing or resuming either would
+    touch the other's files."""
+    for parent in path.resolve().parents:
+        if (parent / CONFIG).is_file() and RunDirectory(parent).holds_run_files():
+            raise ValueError(
+                f"--out {str(path)!r} lies inside the run directory {str(parent)!r}; "
+                "choose a folder outside it"
+            )
 
 
 def _occupied(run_dir: RunDirectory) -> str:
