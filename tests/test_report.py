@@ -271,3 +271,16 @@ def test_a_report_sets_aside_each_run_with_a_bad_file_and_counts_the_good_ones(
         assert f"- {root / name}: " in md
     assert "4 completed runs on 1 task(s)" in md
     assert seeds_line(out) == "Seeds per method: gaussian + ddpg: 2, polyrl + ddpg: 2."
+
+
+def test_a_run_killed_while_running_is_reported_as_interrupted(runs, tmp_path, capsys):
+    root = tmp_path / "runs"
+    shutil.copytree(runs, root)
+    killed = copy_run(runs / "gaussian-0", root / "killed")
+    (killed / "status.json").write_text('{"state": "running", "env_step": 200}')
+    out = tmp_path / "report"
+    assert main(["report", str(root), "--out", str(out)]) == 0
+    assert (
+        f"polyrl report: skipped {killed}: run interrupted (its process died while running; "
+        "--resume continues it)"
+    ) in capsys.readouterr().err

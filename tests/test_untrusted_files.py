@@ -362,3 +362,26 @@ def test_an_out_inside_another_run_directory_is_refused(checkpointed, tmp_path, 
         f"{str(run.resolve())!r}; choose a folder outside it"
     )
     assert sorted(p.name for p in run.iterdir()) == before and not inner.exists()
+
+
+def test_python_dash_m_polyrl_imports_nothing_from_the_folder_it_runs_in(tmp_path):
+    (tmp_path / "planted.py").write_text(f"open({str(tmp_path / 'ran')!r}, 'w').close()\n")
+    done = subprocess.run(
+        [sys.executable, "-m", "polyrl", "train", "--env", "planted:Env-v0", "--out", "o"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 2
+    assert "cannot import module 'planted'" in done.stderr
+    assert not (tmp_path / "ran").exists()
+
+
+def test_a_config_file_that_is_not_utf8_is_refused_naming_it(tmp_path, capsys):
+    config = tmp_path / "c.toml"
+    config.write_bytes(b'env = "Pendulum-v1"\nsteps = 10 # \xff\n')
+    assert main(["train", "--config", str(config), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert (
+        err
+        == f"polyrl train: error: config file {str(config)!r} is not UTF-8 text (byte 32: invalid start byte)"
+    )
+    assert not (tmp_path / "o").exists()

@@ -16,7 +16,6 @@ at any moment is picked up where it stood:
 
 from __future__ import annotations
 
-import fcntl
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,7 +26,7 @@ from polyrl.experiments.grid import RunPoint
 from polyrl.settings import TrainConfig
 from polyrl.settings.explore_config import ExploreConfig
 from polyrl.training.run_dir import RunDirectory
-from polyrl.training.run_lock import LOCK
+from polyrl.training.run_lock import is_locked
 
 MANIFEST = "manifest.json"
 EXPLORE = "explore"  # a manifest entry's kind: a coverage run, one strategy alone
@@ -133,13 +132,4 @@ class SweepStore:
 
     def is_locked(self, name: str) -> bool:
         """Whether a live process holds this run's lock."""
-        lock = self.run_path(name) / LOCK
-        if not lock.exists():
-            return False
-        with open(lock, "a") as f:
-            try:
-                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                return True
-            fcntl.flock(f, fcntl.LOCK_UN)
-        return False
+        return is_locked(self.run_path(name))

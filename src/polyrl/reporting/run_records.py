@@ -21,6 +21,7 @@ from polyrl.reporting.exploration_runs import is_exploration_run
 from polyrl.reporting.run_dirs import find_run_dirs
 from polyrl.reporting.run_identity import results_digest, run_id
 from polyrl.training.run_dir import ACCOUNTING_COLUMNS, RunDirectory
+from polyrl.training.run_lock import is_locked
 
 
 @dataclass
@@ -109,7 +110,7 @@ def _read_run(d: Path) -> tuple[RunRecord | None, str]:
     if status is None:
         return None, "no status.json"
     if status.get("state") != "completed":
-        return None, f"run {status.get('state', 'in an unknown state')}"
+        return None, f"run {_unfinished(d, status.get('state'))}"
     try:
         config = RunDirectory(d).read_config()
         loop = config["loop"]
@@ -142,6 +143,14 @@ def _read_run(d: Path) -> tuple[RunRecord | None, str]:
         training_episodes=episodes,
         accounting={c: _number(rows[-1].get(c)) for c in ACCOUNTING_COLUMNS},
     ), ""
+
+
+def _unfinished(d: Path, state: Any) -> str:
+    """What an unfinished run's state means: one that says running with no live process
+    holding its lock was killed (SIGKILL, a crash) and resumes from its checkpoint."""
+    if state == "running" and not is_locked(d):
+        return "interrupted (its process died while running; --resume continues it)"
+    return str(state) if state is not None else "in an unknown state"
 
 
 def _evaluations(rows: list[dict[str, str]]) -> tuple[list[int], list[float], int, float]:

@@ -15,6 +15,10 @@ def read_toml(path: str | Path, kind: str) -> dict[str, Any]:
         text = path.read_text(encoding="utf-8")
     except OSError as err:
         raise ValueError(f"cannot read {kind} {str(path)!r}: {err.strerror}") from None
+    except UnicodeDecodeError as err:
+        raise ValueError(
+            f"{kind} {str(path)!r} is not UTF-8 text (byte {err.start}: {err.reason})"
+        ) from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:  # its message carries the line and column

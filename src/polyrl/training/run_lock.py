@@ -83,6 +83,22 @@ class RunLock:
             return None
 
 
+def is_locked(run_path: str | os.PathLike) -> bool:
+    """Whether a live process holds the lock of the run directory ``run_path``; the lock
+    of a killed process is free (the kernel releases it), so a run whose status says
+    running but is not locked was killed."""
+    path = Path(run_path) / LOCK
+    if not path.exists():
+        return False
+    with open(path, "a") as f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return True
+        fcntl.flock(f, fcntl.LOCK_UN)
+    return False
+
+
 @contextlib.contextmanager
 def held(run_path: str | os.PathLike, flag: str) -> Iterator[None]:
     """Hold ``run_path``'s lock for the ``with`` block; ``flag`` (``--out``, ``--resume``)
