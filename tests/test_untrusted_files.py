@@ -380,8 +380,8 @@ def test_a_config_file_that_is_not_utf8_is_refused_naming_it(tmp_path, capsys):
     config.write_bytes(b'env = "Pendulum-v1"\nsteps = 10 # \xff\n')
     assert main(["train", "--config", str(config), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
-    assert (
-        err
-        == f"polyrl train: error: config file {str(config)!r} is not UTF-8 text (byte 32: invalid start byte)"
+    assert err == (
+        f"polyrl train: error: config file {str(config)!r} is not UTF-8 text "
+        "(byte 33: invalid start byte)"
     )
     assert not (tmp_path / "o").exists()
