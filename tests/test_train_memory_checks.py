@@ -41,20 +41,23 @@ def test_the_estimate_counts_what_the_run_allocates(explorer, agent) -> None:
 
 
 @pytest.mark.parametrize(
-    ("flags", "part"),
+    ("flags", "part", "hint"),
     [
-        (["--buffer-size", "1e11"], "replay buffers"),
-        (["--hidden-sizes", "100000,100000"], "learner state"),
+        (["--buffer-size", "1e11"], "replay buffers", "lower buffer_size 100000000000"),
+        (["--hidden-sizes", "100000,100000"], "learner state", "hidden_sizes 100000,100000"),
+        (["--batch-size", "100000000"], "update batch", "lower batch_size 100000000"),
+        (["--explorer", "polyrl", "--steps", "1e12"], "exploration record", "lower steps 1000"),
     ],
 )
 def test_a_run_too_big_for_the_machine_is_refused_with_the_estimate(
-    tmp_path, capsys, flags, part
+    tmp_path, capsys, flags, part, hint
 ) -> None:
     out = tmp_path / "big"
     assert main([*PENDULUM, *flags, "--out", str(out)]) == 2
     [line] = capsys.readouterr().err.strip().splitlines()
     assert line.startswith("polyrl train: error: this run needs about ")
     assert f"{part} " in line and "GiB" in line and "but this machine's memory is" in line
+    assert hint in line  # the settings of the largest part
     assert not out.exists()
 
 

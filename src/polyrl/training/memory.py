@@ -12,7 +12,11 @@ checkpoint; ``require_memory`` refuses it first, with the estimate. What it coun
 - Algorithm 1's kept exploration steps (exploration.npz), (obs_dim + action_dim) × 4 + 32
   bytes each (the task's position counted always), twice at a checkpoint (kept, joined);
 - a checkpoint's copies on the host: the .npz built in memory and its bytes, 2 × (the
-  buffers' filled part + the learner's state).
+  buffers' filled part + the learner's state);
+- one update's batch: its sampled transitions and the activations of its forward and
+  backward passes, batch_size × (a buffer row + 8 × the hidden widths' sum × 4 bytes),
+  8 for the actor, the critics (twin for TD3 and SAC) and their targets, each with its
+  gradient: an upper estimate, which a batch of 10^8 exceeds any memory by.
 
 Compared with the memory of the machine (``os.sysconf``: SC_PHYS_PAGES × SC_PAGE_SIZE);
 on an accelerator the buffers and the learner's state are compared with its own memory
@@ -61,14 +65,16 @@ def estimate(config: TrainConfig, spec: AgentSpec) -> MemoryEstimate:
         per_step = (spec.obs_dim + spec.action_dim) * _FLOAT32 + 32
         record = 2 * kept * per_step
     learner = learner_state_bytes(config, spec)
+    batch = config.agent.batch_size * (row + 8 * sum(config.agent.hidden_sizes) * _FLOAT32)
     parts = {
         "replay buffers": buffers,
         "learner state": learner,
+        "update batch": batch,
         "exploration record": record,
         "checkpoint copies": 2 * (filled + learner),
     }
     host = parts["exploration record"] + parts["checkpoint copies"]
-    return MemoryEstimate(device=buffers + learner, host=host, parts=parts)
+    return MemoryEstimate(device=buffers + learner + batch, host=host, parts=parts)
 
 
 def learner_state_bytes(config: TrainConfig, spec: AgentSpec) -> int:
@@ -106,11 +112,24 @@ def require_memory(config: TrainConfig, spec: AgentSpec) -> None:
 def _refuse(config: TrainConfig, need: MemoryEstimate, total: int, have: int, where: str) -> None:
     parts = ", ".join(f"{name} {format_bytes(size)}" for name, size in need.parts.items() if size)
     loop = config.loop
-    sizes = f"buffer_size {loop.buffer_size}"
-    if loop.algorithm == "polyrl-ddpg":
-        sizes += f", exploration_buffer_size {loop.exploration_buffer_size}"
     hidden = ",".join(str(h) for h in config.agent.hidden_sizes)
+    # The hint names the settings of the largest part.
+    hints = {
+        "replay buffers": f"buffer_size {loop.buffer_size}"
+        + (
+            f" or exploration_buffer_size {loop.exploration_buffer_size}"
+            if loop.algorithm == "polyrl-ddpg"
+            else ""
+        ),
+        "learner state": f"hidden_sizes {hidden}",
+        "update batch": f"batch_size {config.agent.batch_size} or hidden_sizes {hidden}",
+        "exploration record": f"steps {loop.steps} or exploration_steps "
+        f"{loop.exploration_steps}, or raise record_exploration_every "
+        f"{loop.record_exploration_every}",
+        "checkpoint copies": f"buffer_size {loop.buffer_size} or hidden_sizes {hidden}",
+    }
+    largest = max(need.parts, key=lambda name: need.parts[name])
     raise ValueError(
         f"this run needs about {format_bytes(total)} ({parts}) but {where} is "
-        f"{format_bytes(have)}: lower {sizes} or hidden_sizes {hidden}"
+        f"{format_bytes(have)}: lower {hints[largest]}"
     )
