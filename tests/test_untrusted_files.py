@@ -385,3 +385,29 @@ def test_a_config_file_that_is_not_utf8_is_refused_naming_it(tmp_path, capsys):
         "(byte 33: invalid start byte)"
     )
     assert not (tmp_path / "o").exists()
+
+
+def test_a_sweep_too_large_to_list_is_refused_with_its_size(tmp_path, capsys):
+    path = tmp_path / "huge.toml"
+    seeds, starts = list(range(1000)), list(range(100, 1100))
+    path.write_text(
+        f'[base]\nenv = "Pendulum-v1"\n[grid]\nseed = {seeds}\nlearning_starts = {starts}\n'
+    )
+    out = tmp_path / "sweep"
+    assert main(["sweep", str(path), "--out", str(out), "--dry-run"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "has 1,000,000 points (1000 seed x 1000 learning_starts)" in err
+    assert "at most 100,000" in err and not out.exists()
+
+
+def test_more_evaluation_episodes_than_envs_can_be_built_are_refused(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert (
+        main(["train", "--env", "Pendulum-v1", "--eval-episodes", "100000", "--out", str(out)]) == 2
+    )
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        "polyrl train: error: eval_episodes must be <= 1000 (each episode steps an env of its "
+        "own, all at once), got 100000"
+    )
+    assert not out.exists()

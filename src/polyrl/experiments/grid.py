@@ -11,6 +11,7 @@ seed, not once per persistence length.
 from __future__ import annotations
 
 import itertools
+import math
 import re
 from dataclasses import dataclass
 from typing import Any
@@ -20,6 +21,10 @@ from polyrl.settings import TrainConfig, get_preset, resolve_sweep_point
 
 # The axes that name a run first, in this order; the others follow alphabetically.
 _LEADING = ("env", "explorer", "agent")
+# The most points a sweep expands to. Each point's config is resolved and validated
+# before anything runs, and each becomes a run directory: 100,000 points are about 500
+# times the dense suite's 210 runs.
+MAX_POINTS = 100_000
 
 
 @dataclass(frozen=True)
@@ -37,6 +42,13 @@ def expand(spec: SweepSpec) -> list[RunPoint]:
     Raises ValueError for the first point whose config is invalid, naming the point.
     """
     names = list(spec.axes)
+    size = math.prod(len(spec.axes[n]) for n in names)
+    if size > MAX_POINTS:
+        axes = " x ".join(f"{len(spec.axes[n])} {n}" for n in names)
+        raise ValueError(
+            f"the sweep's grid has {size:,} points ({axes}); a sweep takes at most "
+            f"{MAX_POINTS:,}: split it into several sweeps or shorten an axis"
+        )
     runs: dict[str, RunPoint] = {}
     for values in itertools.product(*(spec.axes[n] for n in names)):
         point = dict(zip(names, values, strict=True))

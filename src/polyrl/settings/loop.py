@@ -85,6 +85,11 @@ class LoopConfig:
         for name, minimum in _INT_MINIMA.items():
             set_(self, name, require_int_at_least(name, getattr(self, name), minimum))
         set_(self, "seed", require_seed("seed", self.seed))
+        if self.eval_episodes > MAX_EVAL_EPISODES:
+            raise ValueError(
+                f"eval_episodes must be <= {MAX_EVAL_EPISODES} (each episode steps an env of "
+                f"its own, all at once), got {self.eval_episodes}"
+            )
         # The run's choices, made in one place for every path (polyrl.settings.choice).
         chosen = choose(self.agent, self.explorer, self.algorithm, self.random_steps)
         for name in ("agent", "explorer", "algorithm", "random_steps"):
@@ -113,6 +118,10 @@ class LoopConfig:
         return self._family  # type: ignore[attr-defined]
 
 
+# Evaluation steps one env per episode in lockstep, all built at the start: 1,000 MuJoCo
+# envs are about a gigabyte, and 1,000 episodes put a mean return's standard error at 3%
+# of an episode's spread.
+MAX_EVAL_EPISODES = 1000
 _INT_MINIMA = {
     "seed": 0,
     "steps": 1,
