@@ -201,8 +201,15 @@ def test_a_msgpack_from_another_save_is_refused(tmp_path, policy_path):
 
 def test_params_of_another_network_are_refused(policy_path):
     meta = json.loads(policy_path.read_text())
+    # A wider network than the parameters': read, and refused for its shapes.
+    wider = [2 * h for h in meta["hidden_sizes"]]
+    policy_path.write_text(json.dumps({**meta, "hidden_sizes": wider}))
+    shown = ", ".join(map(str, wider))
+    with pytest.raises(ValueError, match=rf"other shapes .*hidden sizes \[{shown}\]"):
+        load_policy(policy_path)
+    # A narrower one: the parameters' file is larger than it can be, so it is not read.
     policy_path.write_text(json.dumps({**meta, "hidden_sizes": [8, 8]}))
-    with pytest.raises(ValueError, match=r"other shapes .*hidden sizes \[8, 8\]"):
+    with pytest.raises(ValueError, match=r"more than the parameters of the network its JSON"):
         load_policy(policy_path)
 
 
@@ -211,7 +218,7 @@ def test_params_of_another_network_are_refused(policy_path):
     [
         ("format_version", 2, "format version 2; this polyrl .* reads version 1"),
         ("format", "something-else", "is not a polyrl policy file"),
-        ("learner", "ppo", "names learner 'ppo'; policy files hold one of ddpg, sac, td3"),
+        ("learner", "ppo", "unknown learner 'ppo' Valid: ddpg, sac, td3"),
     ],
 )
 def test_a_json_of_another_format_is_refused(policy_path, field, value, message):

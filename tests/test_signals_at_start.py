@@ -53,11 +53,11 @@ def test_a_signal_while_a_run_starts_leaves_it_interrupted_or_unwritten(tmp_path
     for delay, (out, process, _) in processes.items():
         code = process.wait(timeout=240)
         err = process.stderr.read().decode().strip()
-        # 128 + n: polyrl's own exit; -n: the signal ended Python before polyrl ran.
-        assert code in (128 + sig, -sig), (delay, code, err)
         status = RunDirectory(out).status() if (out / "status.json").exists() else None
-        if status is None:  # stopped before the run wrote its status
+        if status is None:  # stopped before the run wrote its status: by Python itself
+            assert code != 0, (delay, err)  # (-n, or 1 where Python was still starting)
             continue
+        assert code == 128 + sig, (delay, code, err)  # polyrl's own exit
         assert status["state"] == "interrupted", (delay, status)
         assert status["signal"] == sig.name and status["env_step"] < 100_000
         assert "Traceback" not in err, (delay, err)

@@ -81,11 +81,13 @@ def run_cli(*argv: str) -> tuple[int, str, int]:
     """(exit status, stderr less its last line, peak RSS in bytes) of ``polyrl ARGV`` in a
     fresh process that reports its own peak RSS on stderr's last line."""
     code = (
-        "import resource, sys\n"
+        "import sys\n"
         "from polyrl.cli.main import main\n"
         "try:\n    rc = main(sys.argv[1:])\n"
         "finally:\n"
-        "    print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024, file=sys.stderr)\n"
+        # VmHWM, this process's own peak: ru_maxrss keeps the forking parent's across exec
+        "    hwm = [ln for ln in open('/proc/self/status') if ln.startswith('VmHWM')]\n"
+        "    print(int(hwm[0].split()[1]) * 1024, file=sys.stderr)\n"
         "sys.exit(rc)\n"
     )
     done = subprocess.run(
