@@ -103,8 +103,9 @@ def load_runs(paths: list[Path]) -> tuple[list[RunRecord], list[tuple[Path, str]
 def _read_run(d: Path) -> tuple[RunRecord | None, str]:
     """The run in ``d`` and "", or None and why it is skipped: a run's files may come from
     anyone, so whatever is wrong with one of them sets that run aside, naming the file."""
+    run = RunDirectory(d)
     try:
-        status = RunDirectory(d).status()
+        status = run.status()
     except ValueError as err:
         return None, str(err)
     if status is None:
@@ -112,7 +113,7 @@ def _read_run(d: Path) -> tuple[RunRecord | None, str]:
     if status.get("state") != "completed":
         return None, f"run {_unfinished(d, status.get('state'))}"
     try:
-        config = RunDirectory(d).read_config()
+        config = run.read_config()
         loop = config["loop"]
         identity = (str(loop["env"]), str(loop["explorer"]), str(loop["agent"]), int(loop["seed"]))
     except (ValueError, KeyError, TypeError) as err:
@@ -125,7 +126,7 @@ def _read_run(d: Path) -> tuple[RunRecord | None, str]:
     if not steps:
         return None, "no evaluation in metrics.csv"
     try:
-        RunDirectory(d).check_exploration()
+        run.check_exploration()
     except (OSError, ValueError) as err:
         return None, f"exploration record unreadable ({err})"
     env, explorer, agent, seed = identity

@@ -115,16 +115,12 @@ def signals_held() -> Iterator[None]:
     if _holding or threading.current_thread() is not threading.main_thread():
         yield  # held already by an outer block (the command's), or not settable here
         return
-    previous = {s: signal.getsignal(s) for s in SIGNALS}
-    for s in SIGNALS:
-        signal.signal(s, lambda signum, _frame: _HELD.ask(signum))
     _holding = True
     try:
-        yield
+        with _signals_to(_HELD):
+            yield
     finally:
         _holding = False
-        for s, handler in previous.items():
-            signal.signal(s, handler)
         _HELD.signal_name = None
 
 
@@ -140,6 +136,14 @@ def stop_on_signals(request: StopRequest) -> Iterator[None]:
     if _HELD.requested:
         request.signal_name, request.deadline = _HELD.signal_name, time.monotonic()
         _HELD.signal_name = None
+    with _signals_to(request):
+        yield
+
+
+@contextlib.contextmanager
+def _signals_to(request: StopRequest) -> Iterator[None]:
+    """SIGINT and SIGTERM call ``request.ask`` during the block (main thread only); the
+    handlers from before come back after it."""
     previous = {s: signal.getsignal(s) for s in SIGNALS}
     for s in SIGNALS:
         signal.signal(s, lambda signum, _frame: request.ask(signum))

@@ -305,7 +305,7 @@ class RunDirectory:
         Raises:
             ValueError: one line naming the file and the array, for anything else.
         """
-        budget = self._exploration_budget()
+        total = budget = self._exploration_budget()
         first: dict[str, tuple[tuple[int, ...], np.dtype]] | None = None
         for path in self._exploration_files():
             headers = npz_headers(path, budget)
@@ -317,7 +317,7 @@ class RunDirectory:
                 raise ValueError(f"{path} holds other arrays than the record's first part")
             first = kinds
             budget -= sum(int(np.prod(s)) * d.itemsize for s, d in headers.values())
-        return self._exploration_budget()
+        return total
 
     def _exploration_files(self) -> list[Path]:
         if self.file(EXPLORATION).exists():
