@@ -9,6 +9,7 @@ import sys
 import time
 
 import pytest
+import torch
 
 from polyrl.cli.main import main
 from polyrl.reporting.run_records import load_runs
@@ -37,7 +38,8 @@ def test_sb3_ddpg_trains_through_the_cli_into_a_run_directory_reports_can_read(
     tmp_path, metrics_rows
 ):
     out = tmp_path / "run"
-    assert main(["train", "--agent", "sb3-ddpg", *TINY, "--seed", "3", "--out", str(out)]) == 0
+    args = ["--agent", "sb3-ddpg", *TINY, "--learning-starts", "300", "--seed", "3"]
+    assert main(["train", *args, "--out", str(out)]) == 0
     rows = metrics_rows(out)
     assert [int(r["env_step"]) for r in rows] == [200, 400]
     runs, skipped = load_runs([out])
@@ -109,3 +111,18 @@ def test_a_signal_stops_an_sb3_run_as_interrupted_and_it_refuses_to_resume(tmp_p
         f"no checkpoint: train it again with --force --out {out}"
     )
     assert main(["train", "--resume", str(out)]) == 2  # refused: nothing to resume from
+
+
+@pytest.mark.parametrize(("omp", "threads"), [(None, 1), ("2", 2), ("abc", 1)])
+def test_an_sb3_run_trains_on_one_torch_thread_unless_omp_num_threads_says(
+    tmp_path, monkeypatch, omp, threads
+):
+    """As a sweep's workers do (they run with OMP_NUM_THREADS set to their --threads)."""
+    torch.set_num_threads(3)
+    if omp is None:
+        monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    else:
+        monkeypatch.setenv("OMP_NUM_THREADS", omp)
+    args = ["--agent", "sb3-ddpg", *TINY, "--steps", "200", "--eval-every", "200"]
+    assert main(["train", *args, "--out", str(tmp_path / "run")]) == 0
+    assert torch.get_num_threads() == threads

@@ -152,6 +152,23 @@ def test_sparse_hopper_trains_with_its_threshold_and_a_bad_kwarg_writes_nothing(
     assert not refused.exists()
 
 
+@pytest.mark.parametrize("command", ["train", "explore"])
+def test_a_kwarg_of_the_wrong_kind_is_refused_before_anything_is_written(command, tmp_path, capsys):
+    """The name is one the env accepts, so only using the value tells: Hopper multiplies
+    its control cost by it on every step."""
+    out = tmp_path / "run"
+    args = ["--env", "Hopper-v5", "--env-kwargs", "ctrl_cost_weight='abc'"]
+    extra = TINY if command == "train" else ["--explorer", "gaussian", "--steps", "100"]
+    assert main([command, *args, *extra, "--out", str(out)]) == 2
+    [line] = capsys.readouterr().err.strip().splitlines()
+    assert line == (
+        f"polyrl {command}: error: env 'Hopper-v5' with env_kwargs {{'ctrl_cost_weight': "
+        "'abc'} fails on its first reset and step, TypeError: can't multiply sequence by "
+        "non-int of type 'numpy.float32'"
+    )
+    assert not out.exists()
+
+
 def test_explore_makes_its_env_with_the_kwargs(tmp_path):
     out = tmp_path / "explore"
     kwargs = ["--env-kwargs", "max_episode_steps=40", "terminate_when_unhealthy=false"]

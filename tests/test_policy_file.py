@@ -218,7 +218,7 @@ def test_params_of_another_network_are_refused(policy_path):
     [
         ("format_version", 2, "format version 2; this polyrl .* reads version 1"),
         ("format", "something-else", "is not a polyrl policy file"),
-        ("learner", "ppo", "unknown learner 'ppo' Valid: ddpg, sac, td3"),
+        ("learner", "ppo", "unknown learner 'ppo'; valid: ddpg, sac, td3"),
     ],
 )
 def test_a_json_of_another_format_is_refused(policy_path, field, value, message):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import pickle
 import shutil
 
 import numpy as np
@@ -238,8 +239,14 @@ def test_report_refuses_an_out_that_cannot_be_a_folder_and_writes_nothing(
 def test_a_report_sets_aside_each_run_with_a_bad_file_and_counts_the_good_ones(
     runs, tmp_path, capsys
 ):
+    """Five good runs (the fixture's four and one more seed) and one run with each kind of
+    bad file: the report completes, lists the six with their reasons and counts five."""
     root = tmp_path / "runs"
     shutil.copytree(runs, root)
+    fifth = copy_run(runs / "gaussian-1", root / "gaussian-5") / "config.json"
+    data = json.loads(fifth.read_text())
+    data["config"]["loop"]["seed"] = 5
+    fifth.write_text(json.dumps(data))
 
     def cell(rows):
         rows[-1]["eval_return"] = "abc"
@@ -254,6 +261,8 @@ def test_a_report_sets_aside_each_run_with_a_bad_file_and_counts_the_good_ones(
     )
     part = copy_run(runs / "polyrl-0", root / "bad-part") / "exploration" / "part-00000.npz"
     np.savez(part, action=np.array([object()], dtype=object), allow_pickle=True)
+    pickled = copy_run(runs / "polyrl-1", root / "pickled-metrics") / "metrics.csv"
+    pickled.write_bytes(pickle.dumps({"env_step": [100]}))
     out = tmp_path / "report"
     assert main(["report", str(root), "--out", str(out)]) == 0
     err = capsys.readouterr().err
@@ -263,14 +272,15 @@ def test_a_report_sets_aside_each_run_with_a_bad_file_and_counts_the_good_ones(
         "status-list": "status.json is not a JSON object",
         "config-list": "config.json is corrupt",
         "bad-part": "holds object data",
+        "pickled-metrics": "metrics.csv is unreadable (UnicodeDecodeError: ",
     }
     md = (out / "report.md").read_text()
     for name, reason in reasons.items():
         line = next(ln for ln in err.splitlines() if f"{root / name}:" in ln)
         assert line.startswith("polyrl report: skipped ") and reason in line, line
         assert f"- {root / name}: " in md
-    assert "4 completed runs on 1 task(s)" in md
-    assert seeds_line(out) == "Seeds per method: gaussian + ddpg: 2, polyrl + ddpg: 2."
+    assert "5 completed runs on 1 task(s)" in md
+    assert seeds_line(out) == "Seeds per method: gaussian + ddpg: 3, polyrl + ddpg: 2."
 
 
 def test_a_run_killed_while_running_is_reported_as_interrupted(runs, tmp_path, capsys):

@@ -262,6 +262,73 @@ def test_an_unfilled_buffer_is_stored_up_to_its_fill_level(tmp_path):
     np.testing.assert_array_equal(restored.reward, buffer.reward)
 
 
+def _buffer_of(capacity, rows):
+    buffer = replay.init(capacity, 3, 2)
+    step = Batch(np.ones((rows, 3), np.float32), np.ones((rows, 2), np.float32),
+                 np.arange(rows, dtype=np.float32), np.ones((rows, 3), np.float32),
+                 np.zeros(rows, np.float32))  # fmt: skip
+    return checkpoint.pack_buffer(replay.add(buffer, step))
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"capacity": 10**12}, "capacity 1000000000000 where the run's config gives 100"),
+        ({"count": 500, "cursor": 500}, "capacity 100 with count 500, cursor 500 and [5] rows"),
+        ({"count": 5, "cursor": 7}, "capacity 100 with count 5, cursor 7 and [5] rows"),
+        ({"rows": 200}, "capacity 100 with count 5, cursor 5 and [200] rows"),
+    ],
+    ids=["capacity", "count", "cursor", "rows"],
+)
+def test_a_buffer_whose_counters_and_rows_disagree_is_refused_before_it_is_unpacked(
+    tmp_path, change, message
+):
+    """Each array of a buffer fits the template alone (its rows are free: a fresh buffer
+    holds none), so a planted checkpoint could make ``unpack_buffer`` allocate a capacity
+    of 10^12 or copy 200 rows into 100; the counters and rows are checked together."""
+    packed = _buffer_of(100, 5)
+    rows = change.pop("rows", None)
+    if rows is not None:
+        packed["arrays"] = {k: np.concatenate([a] * 40)[:rows] for k, a in packed["arrays"].items()}
+    packed.update(change)
+    path = tmp_path / CHECKPOINT
+    checkpoint.save(path, CONFIG, {"replay": packed})
+    template = {"replay": checkpoint.pack_buffer(replay.init(100, 3, 2))}
+    with pytest.raises(ValueError) as err:
+        checkpoint.load(path, CONFIG, template)
+    assert f"cannot be restored: state.replay: a replay buffer of {message}" in str(err.value)
+    assert str(err.value).endswith("delete it to restart the run from the beginning")
+
+
+def test_a_wrapped_buffer_is_accepted_with_any_cursor():
+    buffer = checkpoint.unpack_buffer(_buffer_of(8, 6))
+    packed = checkpoint.pack_buffer(replay.add(buffer, replay.sample(buffer, jax.random.key(0), 5)))
+    assert (packed["count"], packed["cursor"]) == (8, 3)  # 11 into 8 slots: stored whole
+    assert packed["arrays"]["reward"].shape == (8,)
+    template = {"replay": checkpoint.pack_buffer(replay.init(8, 3, 2))}
+    assert checkpoint._check_buffers({"replay": packed}, template, "state") is None
+
+
+def test_a_nan_in_a_network_is_refused_and_a_state_that_starts_infinite_may_stay_so(tmp_path):
+    """A NaN weight would make every later update NaN without a word; an array the fresh
+    state holds at ±inf (a running extremum) may hold it later too."""
+    path = tmp_path / CHECKPOINT
+    learner = get_learner("ddpg").init(jax.random.PRNGKey(0), SPEC, config_for("ddpg"))
+    kernel = np.array(learner.actor_params["params"]["MLP_0"]["Dense_0"]["kernel"])
+    planted = {"kernel": kernel.copy(), "extremum": np.array([1.0, np.inf])}
+    planted["kernel"][1, 2] = np.nan
+    checkpoint.save(path, CONFIG, planted)
+    template = {"kernel": np.zeros_like(kernel), "extremum": np.array([-np.inf, -np.inf])}
+    with pytest.raises(ValueError, match=r"state\.kernel: the file's float32 array of shape "
+                       r"\(3, 400\) holds 1 NaN or infinite values where the run's state holds "
+                       "finite ones"):  # fmt: skip
+        checkpoint.load(path, CONFIG, template)
+    checkpoint.save(path, CONFIG, {**planted, "kernel": kernel})
+    restored = checkpoint.load(path, CONFIG, template)
+    np.testing.assert_array_equal(restored["kernel"], kernel)
+    np.testing.assert_array_equal(restored["extremum"], [1.0, np.inf])
+
+
 # --- what is refused --------------------------------------------------------------------
 
 

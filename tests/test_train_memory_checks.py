@@ -15,8 +15,8 @@ from polyrl.cli.main import main
 from polyrl.envs.making import make_env
 from polyrl.settings import LoopConfig, get_preset, resolve_config
 from polyrl.training.environment import agent_spec
+from polyrl.training.idle import IdleRunWarning
 from polyrl.training.memory import estimate
-from polyrl.training.untrained import UntrainedRunWarning
 
 PENDULUM = ["train", "--env", "Pendulum-v1", "--preset", "fast", "--no-progress"]
 
@@ -99,7 +99,7 @@ def test_a_run_that_ends_before_it_trains_warns_in_one_line(
 
 
 def test_the_python_api_warns_with_a_warning_of_its_own(tmp_path) -> None:
-    with pytest.warns(UntrainedRunWarning, match="the learner never trains"):
+    with pytest.warns(IdleRunWarning, match="the learner never trains"):
         polyrl.train(
             "Pendulum-v1", explorer="gaussian", steps=20, learning_starts=20,
             eval_episodes=1, out=tmp_path / "r", progress=False,

@@ -4,8 +4,10 @@
 from __future__ import annotations
 
 import hashlib
+import pickle
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from polyrl.cli.main import main
@@ -77,3 +79,34 @@ def test_a_damaged_row_the_checkpoint_accounts_for_is_refused(stopped, capsys) -
         "and resume to restart the run from the beginning"
     )
     assert _digests(out) == before  # nothing rewritten
+
+
+def test_a_metrics_csv_that_is_not_text_is_refused_naming_it(stopped, capsys) -> None:
+    out = stopped
+    (out / "metrics.csv").write_bytes(pickle.dumps({"env_step": [400]}))
+    before = _digests(out)
+    assert main(["train", "--resume", str(out)]) == 2
+    [line] = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith(
+        f"polyrl train: error: {out / 'metrics.csv'} cannot be read as UTF-8 text: 'utf-8' "
+        "codec can't decode byte 0x80 in position 0"
+    )
+    assert _digests(out) == before
+
+
+def test_a_planted_buffer_over_its_capacity_is_refused_naming_the_file(stopped, capsys) -> None:
+    """Rows past those its counters hold: each array alone has the template's
+    dtype and width, so only the buffer's counters, read together, tell."""
+    out = stopped
+    path = out / "checkpoint.npz"
+    with np.load(path, allow_pickle=False) as data:
+        arrays = {name: data[name] for name in data.files}
+    grown = [k for k, a in arrays.items() if a.ndim and a.shape[0] == 400]
+    assert len(grown) == 5  # the replay buffer's five arrays, 400 rows each
+    np.savez(path, **{k: np.concatenate([a] * 3) if k in grown else a for k, a in arrays.items()})
+    before = _digests(out)
+    assert main(["train", "--resume", str(out)]) == 2
+    [line] = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith(f"polyrl train: error: checkpoint {str(path)!r} cannot be restored: ")
+    assert "a replay buffer of capacity 100000 with count 400, cursor 400 and [1200] rows" in line
+    assert _digests(out) == before

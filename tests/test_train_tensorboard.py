@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from tensorboard.backend.event_processing import event_file_loader
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 import polyrl
@@ -55,6 +56,24 @@ def test_the_settings_are_a_text_summary_and_hparams(run):
     texts = events.Tensors("settings/text_summary")
     assert '"persistence_length"' not in texts[0].tensor_proto.string_val[0].decode()
     assert '"explorer": "gaussian"' in texts[0].tensor_proto.string_val[0].decode()
-    hparams = list((out / "tensorboard" / "hparams").glob("events.out.tfevents.*"))
-    assert hparams, "the hparams run is missing"
+    # The hparams in the run's own events: one TensorBoard run per run directory.
+    assert [p for p in (out / "tensorboard").iterdir() if p.is_dir()] == []
+    [stream] = (out / "tensorboard").glob("events.out.tfevents.*")
+    plugins = {
+        value.tag: value.metadata.plugin_data.plugin_name
+        for event in event_file_loader.EventFileLoader(str(stream)).Load()
+        for value in event.summary.value
+    }  # read raw: EventAccumulator keeps no hparams plugin data
+    for tag in ("experiment", "session_start_info", "session_end_info"):
+        assert plugins[f"_hparams_/{tag}"] == "hparams"
+    [final] = events.Scalars("hparam/eval_return")
+    assert final.step == 900
+    assert final.value == pytest.approx(events.Scalars("eval/return_mean")[-1].value)
     assert polyrl.load(out).env_id == "Pendulum-v1"
+
+
+def test_each_quantity_has_one_tag(run):
+    """The rows' eval_return is the evaluation's mean, logged as eval/return_mean."""
+    _, events = run
+    assert "eval_return" not in events.Tags()["scalars"]
+    assert "eval/return_mean" in events.Tags()["scalars"]

@@ -99,8 +99,10 @@ def unknown_name_message(name: str, value: str, options: Iterable[str]) -> str:
     """A message for an unknown name that suggests the closest valid ones."""
     options = sorted(options)
     close = difflib.get_close_matches(str(value), options, n=3, cutoff=0.5)
-    hint = f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
-    return f"unknown {name} {value!r}{hint} Valid: {', '.join(options)}"
+    valid = ", ".join(options)
+    if not close:
+        return f"unknown {name} {value!r}; valid: {valid}"
+    return f"unknown {name} {value!r}; did you mean {' or '.join(map(repr, close))}? Valid: {valid}"
 
 
 def require_output_dir(name: str, value: str | os.PathLike) -> Path:

@@ -25,6 +25,7 @@ from polyrl.settings import TrainConfig
 from polyrl.settings.explore_config import ExploreConfig
 from polyrl.settings.learners import JAX, declaration
 from polyrl.training.exploration_run import run_exploration
+from polyrl.training.idle import warn_if_idle
 from polyrl.training.interruption import signals_held
 from polyrl.training.lifecycle import RunResult
 from polyrl.training.run_dir import CONFIG, RunDirectory
@@ -79,6 +80,8 @@ def start_run(
     process is training in ``out``. ``callback`` (polyrl's learners only) is told of every
     evaluation and checkpoint (``polyrl.training.session.RunEvent``); returning False
     stops the run cleanly: status completed, with ``stopped`` saying why, and resumable.
+    A run that will never train its learner or never use its strategy is warned of
+    (``polyrl.training.idle``).
     """
     run_dir = RunDirectory(out)
     _refuse_nested(run_dir.path)
@@ -86,6 +89,7 @@ def start_run(
         if run_dir.holds_run_files() and not force:
             raise ValueError(_occupied(run_dir))
         family = FAMILIES[config.family]
+        warn_if_idle(config.loop)  # any family: a run that never trains or never explores
         with signals_held():  # from its first file on, a signal interrupts the run cleanly
             return family.start(config, run_dir, force=force, progress=progress, callback=callback)
 

@@ -24,6 +24,7 @@ import numpy as np
 from polyrl import atomic
 from polyrl.checks import require_int_at_least, require_output_dir, require_positive
 from polyrl.cli.env_kwargs import add_env_kwargs
+from polyrl.envs.making import check_env_steps
 from polyrl.explore import explorer_names
 from polyrl.explore.trace import ExplorationTrace
 from polyrl.settings.explore_config import ExploreConfig
@@ -108,6 +109,7 @@ def run(args: argparse.Namespace) -> int:
         args.explorer, parse_params(args.param), env=args.env, env_kwargs=args.env_kwargs,
         steps=steps, seed=args.seed, state_cell=cell,
     )  # fmt: skip
+    check_env_steps(config.env, config.env_kwargs)  # before anything is written
     run_dir = RunDirectory(out)
     result = run_exploration(config, run_dir, force=args.force, progress=args.progress)
     title = f"{args.explorer} on {args.env}\n{steps} steps, seed {args.seed}"

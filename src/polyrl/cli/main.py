@@ -43,16 +43,29 @@ class UsageError(ValueError):
 
 
 class _Parser(argparse.ArgumentParser):
+    """argparse's parser, its errors one line as every other refusal's: ``polyrl
+    COMMAND: error: ...``, pointing to ``--help`` rather than printing the usage block."""
+
     def error(self, message: str) -> None:  # argparse exits with 2 as well
-        self.print_usage(sys.stderr)
-        self.exit(2, f"polyrl: error: {message}\n")
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Defaults shown where they say something: not for flags (``--force``, ``--no-*``),
+    not where there is none (None), and not twice where the help states it already."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        if action.default is None or isinstance(action.default, bool) or "default" in text:
+            return text
+        return super()._get_help_string(action)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="polyrl",
         description="Trajectory-based exploration for continuous-control RL (PolyRL).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=_HelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"polyrl {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -63,16 +76,18 @@ def build_parser() -> argparse.ArgumentParser:
             name,
             help=help_text,
             description=(command.__doc__ or help_text).strip(),
-            formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+            formatter_class=_HelpFormatter,
         )
         command.add_arguments(p)
-        p.set_defaults(_run=command.run)
+        p.set_defaults(_run=command.run, _parser=p)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:  # the command's own parser says so, naming the command
+        getattr(args, "_parser", parser).error(f"unrecognized arguments: {' '.join(unknown)}")
     try:
         with warnings.catch_warnings():  # the handler below, for this command only
             warnings.showwarning = _one_line_warning(args.command, warnings.showwarning)

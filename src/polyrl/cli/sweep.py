@@ -3,7 +3,8 @@
 Every point of the grid is one run with its own directory under SWEEP_DIR/runs/, named
 after the point; SWEEP_DIR/manifest.json maps names to points. Running the same sweep
 again skips completed runs, resumes interrupted ones from their checkpoints, and reruns
-failed ones only with --retry-failed. See polyrl.experiments.sweep_file for the format.
+failed ones only with --retry-failed. The file's format, with an example: README.md,
+under "A sweep file".
 """
 
 from __future__ import annotations

@@ -161,7 +161,8 @@ def _add_setting(
             typed = 0 if kind.startswith("int") else "" if kind.startswith("str") else None
         kwargs["type"] = _parser_for(typed)
         kwargs["metavar"] = _metavar(typed)
-    group.add_argument(flag, help=f"{help_text} [{shown}]".replace("%", "%%"), **kwargs)
+    text = f"{help_text} [{shown}]" if shown else help_text  # no preset sets some
+    group.add_argument(flag, help=text.replace("%", "%%"), **kwargs)
 
 
 def _parser_for(default: Any) -> Any:

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import difflib
+import functools
 import importlib
+import json
 from collections.abc import Mapping
 from typing import Any
 
@@ -49,6 +51,33 @@ def check_env(env_id: str, env_kwargs: Mapping[str, Any] | None = None) -> None:
     accept, naming what it accepts where its constructor tells (``envs.kwargs``)."""
     check_env_id(env_id)
     check_env_kwargs(env_id, env_kwargs or {})
+
+
+def check_env_steps(env_id: str, env_kwargs: Mapping[str, Any] | None = None) -> None:
+    """``check_env``, then, where keyword arguments are given, make the env with them,
+    reset it and take one step: a value of an accepted name but the wrong kind (a string
+    where the env multiplies by a number) fails only once the env uses it, which would
+    otherwise be at a run's first step, after its files are written."""
+    check_env(env_id, env_kwargs)
+    if env_kwargs:
+        _steps_with(env_id, json.dumps(dict(env_kwargs), sort_keys=True, default=repr))
+
+
+@functools.lru_cache(maxsize=64)  # a sweep's points share a few envs and kwargs
+def _steps_with(env_id: str, kwargs_json: str) -> None:
+    kwargs = json.loads(kwargs_json)
+    env = make_env(env_id, kwargs)
+    try:
+        env.reset(seed=0)
+        low, high = env.action_space.low, env.action_space.high
+        env.step(((low + high) / 2).astype(env.action_space.dtype))
+    except Exception as err:  # the env's own code: any error it raises is the kwargs'
+        raise ValueError(
+            f"env {env_id!r} with env_kwargs {kwargs} fails on its first reset and step, "
+            f"{type(err).__name__}: {err}"
+        ) from None
+    finally:
+        env.close()
 
 
 def make_env(env_id: str, env_kwargs: Mapping[str, Any] | None = None) -> gym.Env:

@@ -18,6 +18,8 @@ status.json with the traceback, and its code says what happened:
 
     0  completed        1  failed        3  another process holds the run
     4  interrupted (SIGINT or SIGTERM; its status says so, and a rerun resumes it)
+
+A run stopped by a full disk exits 1, its status interrupted, so a rerun resumes it.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import sys
 from pathlib import Path
 
 from polyrl.experiments.store import SweepStore
+from polyrl.training.lifecycle import StorageFullError
 from polyrl.training.run_dir import RunDirectory
 from polyrl.training.run_lock import RunLock
 
@@ -65,6 +68,8 @@ def run_one(sweep_dir: str, name: str) -> int:
         return EXIT_COMPLETED
     except KeyboardInterrupt:  # the run wrote its status (polyrl.training.interruption)
         return EXIT_INTERRUPTED
+    except StorageFullError:  # the run wrote interrupted, so that the next sweep resumes it
+        return EXIT_FAILED
     except Exception as err:
         status = run_dir.status() if (path / "status.json").exists() else None
         if not status or status.get("state") != "failed":

@@ -25,6 +25,7 @@ Exploration (strategy parameters in the env's action units, as in polyrl's loops
 from __future__ import annotations
 
 import copy
+import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -77,6 +78,7 @@ def train_sb3(
     once, interrupted, and it is trained again from the start.
     """
     loop = config.loop
+    torch.set_num_threads(torch_threads())
     arguments = sb3_arguments(config)
     streams = Streams(loop.seed)
     sb3_seed = int(streams.sequence("networks").generate_state(1)[0] >> 1)
@@ -113,6 +115,15 @@ def train_sb3(
     accounting = recorder.accounting()
     lifecycle.completed(env_step=model.num_timesteps, last_eval=recorder.last_eval, **accounting)
     return RunResult(run_dir.path, model.num_timesteps, recorder.last_eval, None)
+
+
+def torch_threads() -> int:
+    """The torch threads an SB3 run trains on: ``OMP_NUM_THREADS`` where it is a positive
+    integer (a sweep's workers run with it set to their ``--threads``), else one. torch's
+    default, a thread per core, was 3-5x slower at the suites' networks on a loaded
+    2-core machine (SAC with gSDE: 1.6 env steps/s, against 5.8-8 on one thread)."""
+    value = os.environ.get("OMP_NUM_THREADS", "")
+    return int(value) if value.isdigit() and int(value) >= 1 else 1
 
 
 def _build_model(

@@ -2,7 +2,9 @@
 
 A report takes any mix of run directories and sweep directories (whose runs sit under
 ``runs/``). Runs that failed, are still running, or lack their files are skipped, each
-with the reason, so a report never silently mixes unfinished runs into its statistics. A
+with the reason, so a report never silently mixes unfinished runs into its statistics;
+so are completed runs whose learner never trained or whose strategy never acted
+(``polyrl.training.idle``), which would rank a method by what it never did. A
 directory named more than once (``A A A/``) is read once; copies of one run in different
 directories are found by content (``polyrl.reporting.run_identity``).
 """
@@ -20,6 +22,7 @@ import numpy as np
 from polyrl.reporting.exploration_runs import is_exploration_run
 from polyrl.reporting.run_dirs import find_run_dirs
 from polyrl.reporting.run_identity import results_digest, run_id
+from polyrl.training.idle import idle_facts
 from polyrl.training.run_dir import ACCOUNTING_COLUMNS, RunDirectory
 from polyrl.training.run_lock import is_locked
 
@@ -85,9 +88,10 @@ def load_runs(paths: list[Path]) -> tuple[list[RunRecord], list[tuple[Path, str]
     missing = [str(p) for p in paths if not Path(p).exists()]
     if missing:
         raise ValueError(f"no such run or sweep directory: {', '.join(missing)}")
-    runs, skipped = [], []
+    runs, skipped, explorations = [], [], []
     for d in find_run_dirs(paths):
         if is_exploration_run(d):  # a strategy alone, read by the coverage sections
+            explorations.append(d)
             continue
         record, reason = _read_run(d)
         if record is None:
@@ -96,6 +100,12 @@ def load_runs(paths: list[Path]) -> tuple[list[RunRecord], list[tuple[Path, str]
             runs.append(record)
     if not runs:
         detail = "; ".join(f"{p}: {r}" for p, r in skipped) or "no run directories found"
+        if explorations and not skipped:
+            detail = (
+                f"{len(explorations)} pure-exploration run(s) of polyrl explore and no "
+                "training run; a report compares training runs, and reads exploration "
+                "runs beside them for its coverage sections"
+            )
         raise ValueError(f"nothing to report in {', '.join(map(str, paths))}: {detail}")
     return runs, skipped
 
@@ -129,6 +139,10 @@ def _read_run(d: Path) -> tuple[RunRecord | None, str]:
         run.check_exploration()
     except (OSError, ValueError) as err:
         return None, f"exploration record unreadable ({err})"
+    accounting = {c: _number(rows[-1].get(c)) for c in ACCOUNTING_COLUMNS}
+    idle = idle_facts(accounting)
+    if idle:  # a learner that never trained, or a strategy that never acted, ranks nothing
+        return None, "not compared: " + "; ".join(idle)
     env, explorer, agent, seed = identity
     return RunRecord(
         path=d,
@@ -142,7 +156,7 @@ def _read_run(d: Path) -> tuple[RunRecord | None, str]:
         results=results_digest(rows),
         training_return=episode_return / episodes if episodes else math.nan,
         training_episodes=episodes,
-        accounting={c: _number(rows[-1].get(c)) for c in ACCOUNTING_COLUMNS},
+        accounting=accounting,
     ), ""
 
 

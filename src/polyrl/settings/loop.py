@@ -34,7 +34,11 @@ class LoopConfig:
         hash=False,
         metadata={"help": "keyword arguments of the task, gymnasium.make(env, **env_kwargs)"},
     )
-    agent: str = _setting("ddpg", "learner (an sb3-* one takes its JAX twin's settings)")
+    agent: str = _setting(
+        "ddpg",
+        "learner (an sb3-* one takes its JAX twin's settings, and trains on one torch "
+        "thread, as a sweep's workers do; OMP_NUM_THREADS=N gives it N)",
+    )
     explorer: str | None = _setting(
         None, "exploration strategy (default: the learner's; polyrl for polyrl's learners)"
     )
@@ -104,7 +108,7 @@ class LoopConfig:
                     f"{block} must be <= {buffer} ({getattr(self, buffer)}), "
                     f"got {getattr(self, block)}"
                 )
-        # A buffer trains once it holds more than learning_starts (polyrl.training.untrained).
+        # A buffer trains once it holds more than learning_starts (polyrl.training.idle).
         if self.buffer_size <= self.learning_starts:
             raise ValueError(
                 f"buffer_size must be > learning_starts ({self.learning_starts}), got "

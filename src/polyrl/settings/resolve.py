@@ -15,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from polyrl.envs.making import check_env
+from polyrl.envs.making import check_env_steps
 from polyrl.explore.base import strategy_values
 from polyrl.settings.learners import LearnerDeclaration, declaration
 from polyrl.settings.loop import LoopConfig
@@ -60,7 +60,7 @@ def _resolve(merged: MergedSettings, lenient: bool) -> tuple[TrainConfig, frozen
         given_agent = [k for k in merged.agent if k in learner.refused_agent]
         _refuse_inexpressible(learner, refused, given_agent)
     config = complete_config(loop, agent, explorer)
-    check_env(config.loop.env, config.loop.env_kwargs)
+    check_env_steps(config.loop.env, config.loop.env_kwargs)
     return config, frozenset(unused)
 
 

@@ -152,11 +152,44 @@ def load(path: str | Path, config: dict[str, Any], template: Any) -> Any | None:
             f"config.json (they differ in: {differ})"
         )
     try:
-        return decode(payload.get("state"), arrays, template)
+        state = decode(payload.get("state"), arrays, template)
+        _check_buffers(state, template, "state")
+        return state
     except (ValueError, RecursionError) as err:
         raise ValueError(
             f"checkpoint {str(path)!r} cannot be restored: {err}; {_RESTART}"
         ) from None
+
+
+def _check_buffers(node: Any, template: Any, path: str) -> None:
+    """Each packed buffer of ``node`` (``pack_buffer``) has its template's capacity, and
+    rows, count and cursor that ``pack_buffer`` could have written: decode checks each
+    array alone, but not how a buffer's arrays and counters agree."""
+    if isinstance(node, dict) and set(node) == _PACKED_KEYS and isinstance(template, dict):
+        capacity, count, cursor = (node[k] for k in ("capacity", "count", "cursor"))
+        rows = {np.asarray(a).shape[0] for a in node["arrays"].values()}
+        if capacity != template["capacity"] or not all(
+            type(v) is int for v in (capacity, count, cursor)
+        ):
+            raise ValueError(
+                f"{path}: a replay buffer of capacity {capacity!r} where the run's config "
+                f"gives {template['capacity']}"
+            )
+        filled = count if count == cursor else capacity
+        wrapped_ok = count == capacity and 0 <= cursor < capacity
+        if not (0 <= count <= capacity and (count == cursor or wrapped_ok)) or rows != {filled}:
+            raise ValueError(
+                f"{path}: a replay buffer of capacity {capacity} with count {count}, cursor "
+                f"{cursor} and {sorted(rows)} rows, which no run writes (it stores "
+                f"{filled} rows)"
+            )
+        return
+    if isinstance(node, dict) and isinstance(template, dict):
+        for key, value in node.items():
+            _check_buffers(value, template.get(key), f"{path}.{key}")
+    elif isinstance(node, (list, tuple)) and isinstance(template, (list, tuple)):
+        for i, (value, known) in enumerate(zip(node, template, strict=False)):
+            _check_buffers(value, known, f"{path}[{i}]")
 
 
 def _read_arrays(path: Path, max_bytes: int) -> dict[str, np.ndarray]:

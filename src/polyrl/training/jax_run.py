@@ -31,7 +31,6 @@ from polyrl.training.run_dir import CHECKPOINT, RunDirectory
 from polyrl.training.run_state import RunState, checkpoint_contents, restore_contents
 from polyrl.training.seeding import Streams
 from polyrl.training.session import Callback, TrainingSession
-from polyrl.training.untrained import warn_if_untrained
 
 
 @dataclass(frozen=True)
@@ -70,7 +69,6 @@ def start(
         env.close()
         evaluator.close()
         raise
-    warn_if_untrained(config.loop)
     if force:
         run_dir.clear()
     run_dir.write_config(config.to_dict())
@@ -209,7 +207,7 @@ def _train(
             session.save_policy("final")
             final = {"eval_return": run.last_eval, "best_eval_return": run.best_eval}
             run_dir.tensorboard.write_hparams(
-                config.to_dict(), {k: v for k, v in final.items() if v is not None}
+                config.to_dict(), {k: v for k, v in final.items() if v is not None}, run.env_step
             )
     finally:
         session.close()

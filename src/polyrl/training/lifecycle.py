@@ -14,12 +14,15 @@ Signals reach ``lifecycle.stop`` for the whole ``with`` block
 from __future__ import annotations
 
 import contextlib
+import errno
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from polyrl.atomic import WriteError
 from polyrl.training.divergence import DivergedError
+from polyrl.training.idle import idle_facts
 from polyrl.training.interruption import RunInterrupted, StopRequest, stop_on_signals
 from polyrl.training.run_dir import RunDirectory
 
@@ -39,6 +42,42 @@ class RunResult:
     env_step: int
     last_eval: float | None
     sps: float | None
+
+
+_STORAGE_FULL = (errno.ENOSPC, errno.EDQUOT)  # no space, or the user's quota spent
+
+
+class StorageFullError(WriteError):
+    """A run stopped because a file did not fit on its disk; ``str()`` is one line saying
+    where it stopped and how to go on.
+
+    Every file of a run is written whole or not at all (``polyrl.atomic``), so the run is
+    interrupted, not failed: its last checkpoint and the rows it accounts for are intact,
+    and it resumes once there is space, as a sweep's rerun resumes it.
+    """
+
+    def __init__(
+        self,
+        cause: OSError,
+        run: Path,
+        env_step: int,
+        resumes_from: Callable[[], int | None] | None,
+    ) -> None:
+        super().__init__(Path(cause.filename or run), cause)
+        self.env_step = env_step
+        if resumes_from is None:
+            self.then = f"train it again with: polyrl train --force --out {run} ..."
+        else:
+            at = resumes_from()
+            start = "from the start" if at is None else f"from its checkpoint at env step {at}"
+            self.then = f"it resumes {start} with: polyrl train --resume {run}"
+        self.cause = str(cause) if isinstance(cause, WriteError) else f"{cause.strerror}"
+
+    def __str__(self) -> str:
+        return (
+            f"{self.cause}: the disk is full; the run stopped at env step {self.env_step}. "
+            f"Once there is space, {self.then}"
+        )
 
 
 class RunLifecycle:
@@ -71,6 +110,17 @@ class RunLifecycle:
         except DivergedError as err:
             self.run_dir.write_failure(err, env_step=env_step(), diverged_at=err.env_step)
             raise
+        except OSError as err:
+            if err.errno not in _STORAGE_FULL:
+                self.run_dir.write_failure(err, env_step=env_step())
+                raise
+            full = StorageFullError(err, self.run_dir.path, env_step(), resumes_from)
+            with contextlib.suppress(OSError):  # status.json may not fit either: a run left
+                # "running" without its lock reads as interrupted (polyrl.training.run_lock)
+                self.run_dir.write_status(
+                    "interrupted", env_step=full.env_step, error=str(full), cause="storage full"
+                )
+            raise full from err
         except BaseException as err:
             self.run_dir.write_failure(err, env_step=env_step())
             raise
@@ -81,5 +131,8 @@ class RunLifecycle:
             raise RunInterrupted(self.stop.signal_name or "SIGINT")
 
     def completed(self, **status: Any) -> None:
-        """Status completed, with what the run reports of itself."""
-        self.run_dir.write_status("completed", **status)
+        """Status completed, with what the run reports of itself (its accounting among
+        it) and, under ``idle``, what the accounting says it never did
+        (``polyrl.training.idle``)."""
+        idle = idle_facts(status)
+        self.run_dir.write_status("completed", **status, **({"idle": idle} if idle else {}))

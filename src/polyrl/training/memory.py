@@ -33,7 +33,7 @@ import numpy as np
 from polyrl.agents import AgentSpec, get_learner
 from polyrl.checks import format_bytes, machine_memory
 from polyrl.settings import TrainConfig
-from polyrl.training.untrained import phase_steps
+from polyrl.training.idle import phase_steps
 
 _FLOAT32 = 4
 

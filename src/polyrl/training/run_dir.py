@@ -244,7 +244,12 @@ class RunDirectory:
             text = self.file(METRICS).read_text(encoding="utf-8")
         except FileNotFoundError:
             return []
-        return list(csv.DictReader(io.StringIO(text)))
+        except (OSError, UnicodeDecodeError) as err:
+            raise ValueError(f"{self.file(METRICS)} cannot be read as UTF-8 text: {err}") from None
+        try:
+            return list(csv.DictReader(io.StringIO(text)))
+        except csv.Error as err:  # a NUL byte, a field over csv's size limit
+            raise ValueError(f"{self.file(METRICS)} is not a CSV file: {err}") from None
 
     def keep_metrics(self, n_rows: int) -> None:
         """Resume: keep the first ``n_rows`` rows (those a checkpoint accounts for)."""

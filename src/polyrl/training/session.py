@@ -220,14 +220,18 @@ class TrainingSession:
         run = self.run
         self._check_learning()  # a diverged learner never replaces a good checkpoint
         run.runner = self.runner.state()
-        run.last_checkpoint = run.env_step
+        previous, run.last_checkpoint = run.last_checkpoint, run.env_step  # saved with it
         run.wall_time = self.wall_time()
-        exploration = self.loop_state.take_exploration()
-        if exploration is not None:
-            self.run_dir.append_exploration(self.loop_state.exploration_parts, **exploration)
-            self.loop_state.exploration_parts += 1
-        contents = checkpoint_contents(run, self.loop_state)
-        checkpoint.save(self.run_dir.file(CHECKPOINT), self._config_dict, contents)
+        try:
+            exploration = self.loop_state.take_exploration()
+            if exploration is not None:
+                self.run_dir.append_exploration(self.loop_state.exploration_parts, **exploration)
+                self.loop_state.exploration_parts += 1
+            contents = checkpoint_contents(run, self.loop_state)
+            checkpoint.save(self.run_dir.file(CHECKPOINT), self._config_dict, contents)
+        except BaseException:  # a file that did not fit: the last checkpoint is the one before
+            run.last_checkpoint = previous
+            raise
         self.run_dir.flush()
         self.run_dir.write_status(
             "running", env_step=run.env_step, last_eval=run.last_eval, **self.accounting()

@@ -249,7 +249,12 @@ def _check_fits(a: np.ndarray, template: Any, path: str) -> None:
     """An array restored where the template holds one has its dtype, its number of
     dimensions and its size in each, except where the template's is 0: a fresh run holds
     some arrays empty until data arrives (buffers packed to 0 rows, statistics sized by the
-    first observation), and the byte budget of the read bounds those."""
+    first observation), and the byte budget of the read bounds those.
+
+    Where the template's floats are all finite, so are the file's: a NaN in a network or
+    an optimizer's moments would turn every later update into NaN without a word, while
+    state that starts at ±inf (a running extremum) may hold it later too.
+    """
     if not isinstance(template, (np.ndarray, np.generic, jax.Array)):
         return
     want = np.dtype(template.dtype)
@@ -261,6 +266,12 @@ def _check_fits(a: np.ndarray, template: Any, path: str) -> None:
         raise ValueError(
             f"{path}: the file holds a {a.dtype} array of shape {a.shape} where the run's "
             f"state holds a {want} array of shape {expected}"
+        )
+    if a.dtype.kind in "fc" and not np.isfinite(a).all() and np.isfinite(template).all():
+        bad = int(a.size - np.count_nonzero(np.isfinite(a)))
+        raise ValueError(
+            f"{path}: the file's {a.dtype} array of shape {a.shape} holds {bad} NaN or "
+            "infinite values where the run's state holds finite ones"
         )
 
 

@@ -4,7 +4,8 @@ What a run logs: every numeric column of its metrics rows (returns, losses, step
 second, the update accounting where the rows have it); each training episode's return
 and length at the env step it ended; each evaluation's returns as a histogram with their
 mean, spread and range; the run's settings as a text summary, and as TensorBoard hparams
-with the final evaluation when the run ends.
+with the final evaluation when the run ends, in the same run (one run per run directory,
+one tag per quantity).
 
 Event files are append-only streams, not atomic files: a killed run may leave events past
 its last checkpoint. A resumed run opens its writer with ``purge_step`` at the first step
@@ -19,8 +20,9 @@ from typing import Any
 
 import numpy as np
 
-# Columns of metrics.csv that are not scalars to plot.
-NOT_SCALARS = ("env_step", "phase", "wall_time")
+# Columns of metrics.csv that are not scalars to plot, or are plotted under another name
+# already: eval_return is the evaluation's mean, eval/return_mean (``write_evaluation``).
+NOT_SCALARS = ("env_step", "phase", "wall_time", "eval_return")
 
 
 class TensorBoardEvents:
@@ -63,8 +65,14 @@ class TensorBoardEvents:
         text = json.dumps(config, indent=2, sort_keys=True, default=str)
         self._writer.add_text("settings", f"```json\n{text}\n```", 0)
 
-    def write_hparams(self, config: dict[str, Any], metrics: dict[str, float]) -> None:
-        """The run's settings as TensorBoard hparams, beside its final ``metrics``."""
+    def write_hparams(
+        self, config: dict[str, Any], metrics: dict[str, float], step: int | None = None
+    ) -> None:
+        """The run's settings as TensorBoard hparams, beside its final ``metrics`` (at env
+        step ``step``), in the run's own event stream: ``SummaryWriter.add_hparams`` would
+        open a second run (a subfolder), listing every run twice in TensorBoard."""
+        from tensorboardX.summary import hparams
+
         flat = {
             f"{section}.{key}": value if isinstance(value, bool | int | float | str) else str(value)
             for section, values in config.items()
@@ -72,7 +80,10 @@ class TensorBoardEvents:
             for key, value in values.items()
         }
         finite = {f"hparam/{k}": float(v) for k, v in metrics.items() if np.isfinite(v)}
-        self._writer.add_hparams(flat, finite, name="hparams")
+        for summary in hparams(flat, finite):  # experiment, session start, session end
+            self._writer.file_writer.add_summary(summary)
+        for tag, value in finite.items():
+            self._writer.add_scalar(tag, value, step)
 
     def flush(self) -> None:
         self._writer.flush()
