@@ -53,7 +53,8 @@ def test_unknown_suite_or_budget_is_refused_in_one_line_and_writes_nothing(tmp_p
 @pytest.mark.slow
 def test_a_tiny_navigation_study_completes_reports_and_resumes(tmp_path, capsys):
     out = tmp_path / "study"
-    argv = ["benchmark", "navigation", "--seeds", "1", "--steps", "1000", "--out", str(out)]
+    # 1500 steps: past learning_starts (1000), so that SAC trains and is compared.
+    argv = ["benchmark", "navigation", "--seeds", "1", "--steps", "1500", "--out", str(out)]
     assert main([*argv, "--workers", "2", "--no-progress"]) == 0
     printed = capsys.readouterr().out
     assert "7 runs in" in printed and "7 completed, 0 failed" in printed
@@ -61,7 +62,7 @@ def test_a_tiny_navigation_study_completes_reports_and_resumes(tmp_path, capsys)
     assert len(states) == 7 and set(states.values()) == {"completed"}
     md = (out / "report" / "report.md").read_text()
     assert md.index("Benchmark suite navigation") < md.index("## polyrl/Maze2D-v0")
-    assert "polyrl benchmark navigation --budget small --seeds 1 --steps 1000" in md
+    assert "polyrl benchmark navigation --budget small --seeds 1 --steps 1500" in md
     goal = (out / "report" / "polyrl_Maze2D-v0_goal_episodes.csv").read_text().splitlines()
     assert goal[0] == "method,seed,episodes,goal_episodes" and len(goal) == 1 + 7
     # SAC with the PolyRL warm-up is a PolyRL form, compared with SAC's uniform warm-up.

@@ -19,7 +19,8 @@ from polyrl.reporting.run_records import RunRecord
 
 TINY = [
     "--env", "Pendulum-v1", "--steps", "300", "--eval-every", "150", "--eval-episodes", "1",
-    "--batch-size", "32", "--hidden-sizes", "32,32", "--no-progress",
+    "--batch-size", "32", "--hidden-sizes", "32,32", "--learning-starts", "100",
+    "--random-steps", "50", "--no-progress",
 ]  # fmt: skip
 
 

@@ -52,10 +52,13 @@ def test_an_idle_run_warns_records_it_and_the_report_sets_it_aside(name, tmp_pat
     assert "warning" not in capsys.readouterr().err
     assert "idle" not in json.loads((good / "status.json").read_text())
 
+    # Shown, marked, and left out of the comparisons: one method, one of its runs idle.
     out = tmp_path / "report"
     assert main(["report", str(tmp_path / "runs"), "--out", str(out)]) == 0
-    err = capsys.readouterr().err
-    assert f"polyrl report: skipped {idle}: not compared: {fact}" in err
+    assert f"polyrl report: not compared {idle}: {fact}" in capsys.readouterr().err
     md = (out / "report.md").read_text()
-    assert f"- {idle}: not compared: {fact}" in md
-    assert "1 completed runs on 1 task(s)" in md
+    assert "2 completed runs on 1 task(s)" in md
+    method = "gaussian + sb3-ddpg" if name == "sb3-ddpg" else "gaussian + td3"
+    assert f"- {method}: 1 run(s): {fact}" in md  # in the task's section
+    closing = md[md.index("## Runs not compared") :]
+    assert f"- {idle}: {fact}" in closing and str(good) not in closing

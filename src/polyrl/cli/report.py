@@ -27,6 +27,8 @@ def run(args: argparse.Namespace) -> int:
     report = build_report(list(args.paths), out)
     for path, reason in report.skipped:
         print(f"polyrl report: skipped {path}: {reason}", file=sys.stderr)
+    for path, reason in report.not_compared:
+        print(f"polyrl report: not compared {path}: {reason}", file=sys.stderr)
     for copy, kept in report.duplicates:
         print(f"counted once: {copy} duplicates {kept} (same config, seed and results)")
     for group in report.conflicts:

@@ -1,6 +1,7 @@
 """The sweep file: a TOML description of a grid of training runs.
 
-    preset = "fast"                       # optional: paper or fast (default fast)
+    preset = "fast"                       # optional: paper, polyrl or fast (default paper,
+                                          # as for polyrl train: settings.DEFAULT_PRESET)
 
     [base]                                # optional: as a `polyrl train --config` file
     steps = 20000
@@ -33,12 +34,11 @@ from pathlib import Path
 from typing import Any
 
 from polyrl.checks import unknown_name_message
-from polyrl.settings import LOOP_FIELDS, PRESETS, split_sections
+from polyrl.settings import DEFAULT_PRESET, LOOP_FIELDS, PRESETS, split_sections
 from polyrl.settings.schema import all_agent_fields, all_explorer_params
 from polyrl.settings.toml_file import read_toml
 
 TOP_KEYS = ("preset", "base", "grid")
-DEFAULT_PRESET = "fast"
 
 
 @dataclass(frozen=True)

@@ -40,6 +40,8 @@ class BuiltReport:
     Attributes:
         html, markdown: the paths of report.html and report.md.
         skipped: (run directory, reason) for each run not reported.
+        not_compared: (run directory, reason) for each run reported but left out of
+            every comparison (``polyrl.training.idle``).
         duplicates: (dropped copy, the run counted in its place).
         conflicts: groups of runs with one config and seed but different results.
         against_best_baseline: across the tasks (a report of two or more), each PolyRL
@@ -49,6 +51,7 @@ class BuiltReport:
     html: Path
     markdown: Path
     skipped: list[tuple[Path, str]]
+    not_compared: list[tuple[Path, str]]
     duplicates: list[tuple[Path, Path]]
     conflicts: list[list[Path]]
     against_best_baseline: dict[str, tuple[float, float, float]]
@@ -96,18 +99,24 @@ def build_report(paths: list[Path], out: Path, *, study: StudyPage | None = None
         )
     for task in sorted(by_task):
         task_section(doc, task, by_task[task], out)
+    # What compares methods across tasks leaves out the runs that never trained or never
+    # let their strategy act (polyrl.training.idle); the task sections show them, marked.
+    compared = {t: [r for r in rs if not r.idle] for t, rs in by_task.items()}
+    compared = {t: rs for t, rs in compared.items() if rs}
+    not_compared = [(r.path, "; ".join(r.idle)) for r in runs if r.idle]
     coverage, units, note = strategy_coverage(by_task, explorations)
-    sensitivity_section(doc, by_task, out, coverage, units, coverage_note=note)
-    against_best = suite_aggregate_section(doc, by_task, out)
-    _paper_section(doc, by_task, out)
+    sensitivity_section(doc, compared, out, coverage, units, coverage_note=note)
+    against_best = suite_aggregate_section(doc, compared, out) if compared else {}
+    _paper_section(doc, compared, out)
     _runs_table(doc, by_task, out, study.commands if study is not None else None)
-    _set_aside_runs(doc, skipped, distinct)
+    _set_aside_runs(doc, skipped, not_compared, distinct)
     atomic.write_text(out / "report.md", doc.markdown(out))
     atomic.write_text(out / "report.html", doc.html())
     return BuiltReport(
         html=out / "report.html",
         markdown=out / "report.md",
         skipped=skipped,
+        not_compared=not_compared,
         duplicates=distinct.duplicates,
         conflicts=distinct.conflicts,
         against_best_baseline=against_best,
@@ -117,15 +126,29 @@ def build_report(paths: list[Path], out: Path, *, study: StudyPage | None = None
 # --- the closing sections ---------------------------------------------------------------------
 
 
-def _set_aside_runs(doc: Document, skipped: list[tuple[Path, str]], distinct: DistinctRuns) -> None:
-    """The closing sections: the runs skipped, the copies dropped and the runs of one
-    config and seed that disagree; each says "None" when it lists nothing, so that a
-    reader sees the check was made."""
+def _set_aside_runs(
+    doc: Document,
+    skipped: list[tuple[Path, str]],
+    not_compared: list[tuple[Path, str]],
+    distinct: DistinctRuns,
+) -> None:
+    """The closing sections: the runs skipped, the runs shown but not compared, the
+    copies dropped and the runs of one config and seed that disagree; each says "None"
+    when it lists nothing, so that a reader sees the check was made."""
     doc.heading("Skipped runs")
     if skipped:
         doc.bullets([f"{p}: {reason}" for p, reason in skipped])
     else:
         doc.paragraph("None: every run found was complete.")
+    doc.heading("Runs not compared")
+    if not_compared:
+        doc.paragraph(
+            "Completed runs shown in their task's section but left out of every "
+            "comparison, for what their accounting says they never did:"
+        )
+        doc.bullets([f"{p}: {reason}" for p, reason in not_compared])
+    else:
+        doc.paragraph("None: every run trained its learner and let its strategy act.")
     doc.heading("Duplicate runs")
     if distinct.duplicates:
         doc.paragraph("Runs counted once (same config, seed and results, timing aside):")

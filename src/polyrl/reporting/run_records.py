@@ -2,9 +2,10 @@
 
 A report takes any mix of run directories and sweep directories (whose runs sit under
 ``runs/``). Runs that failed, are still running, or lack their files are skipped, each
-with the reason, so a report never silently mixes unfinished runs into its statistics;
-so are completed runs whose learner never trained or whose strategy never acted
-(``polyrl.training.idle``), which would rank a method by what it never did. A
+with the reason, so a report never silently mixes unfinished runs into its statistics.
+A completed run whose learner never trained or whose strategy never acted
+(``polyrl.training.idle``) is read, marked ``idle``, and shown but not compared: ranking
+it would rank a method by what it never did. A
 directory named more than once (``A A A/``) is read once; copies of one run in different
 directories are found by content (``polyrl.reporting.run_identity``).
 """
@@ -47,6 +48,9 @@ class RunRecord:
     # The last metrics row's accounting columns (polyrl.training.run_dir.ACCOUNTING_COLUMNS):
     # None where a run's metrics.csv predates them or leaves one blank.
     accounting: dict[str, float | None] = field(default_factory=dict)
+    # What the accounting says the run never did (``polyrl.training.idle.idle_facts``):
+    # such a run is shown, but ranks nothing against the others.
+    idle: tuple[str, ...] = ()
     _exploration: dict[str, np.ndarray] | None = field(default=None, repr=False)
 
     @property
@@ -140,9 +144,6 @@ def _read_run(d: Path) -> tuple[RunRecord | None, str]:
     except (OSError, ValueError) as err:
         return None, f"exploration record unreadable ({err})"
     accounting = {c: _number(rows[-1].get(c)) for c in ACCOUNTING_COLUMNS}
-    idle = idle_facts(accounting)
-    if idle:  # a learner that never trained, or a strategy that never acted, ranks nothing
-        return None, "not compared: " + "; ".join(idle)
     env, explorer, agent, seed = identity
     return RunRecord(
         path=d,
@@ -157,6 +158,7 @@ def _read_run(d: Path) -> tuple[RunRecord | None, str]:
         training_return=episode_return / episodes if episodes else math.nan,
         training_episodes=episodes,
         accounting=accounting,
+        idle=tuple(idle_facts(accounting)),
     ), ""
 
 

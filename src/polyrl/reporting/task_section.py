@@ -33,14 +33,44 @@ def task_section(doc: Document, task: str, runs: list[RunRecord], out: Path) -> 
     slug = task.replace("/", "_")
     doc.heading(task)
     methods = group_by_method(runs)
+    compared = {label: [r for r in rs if not r.idle] for label, rs in methods.items()}
+    compared = {label: rs for label, rs in compared.items() if rs}
     seeds = {label: len(rs) for label, rs in sorted(methods.items())}
     doc.paragraph("Seeds per method: " + ", ".join(f"{k}: {v}" for k, v in seeds.items()) + ".")
+    _not_compared(doc, runs)
     _learning_curves(doc, task, slug, methods, out)
     aggs = _final_returns(doc, slug, methods, out)
     accounting_table(doc, slug, methods, out)
-    _interpretation(doc, aggs)
-    _probability_of_improvement(doc, slug, methods, out)
+    if compared:  # the compared runs' own aggregates: a method may have idle runs too
+        same = all(len(compared[label]) == len(methods[label]) for label in compared)
+        _interpretation(doc, {
+            label: aggs[label] if same else aggregate([r.final_return for r in rs])
+            for label, rs in compared.items()
+        })  # fmt: skip
+    _probability_of_improvement(doc, slug, compared, out)
     exploration_figures(doc, task, slug, methods, out)
+
+
+def _not_compared(doc: Document, runs: list[RunRecord]) -> None:
+    """Which runs the curves and tables show but no comparison counts, and why."""
+    idle: dict[str, dict[str, int]] = {}
+    for r in runs:
+        for fact in r.idle:
+            idle.setdefault(r.label, {}).setdefault(fact, 0)
+            idle[r.label][fact] += 1
+    if not idle:
+        return
+    doc.paragraph(
+        "Shown but not compared (the interpretation and the probability of improvement "
+        "leave these runs out: ranking them would rank what they never did):"
+    )
+    doc.bullets(
+        [
+            f"{label}: {n} run(s): {fact}"
+            for label, facts in sorted(idle.items())
+            for fact, n in sorted(facts.items())
+        ]
+    )
 
 
 # --- learning curves --------------------------------------------------------------------------

@@ -115,6 +115,9 @@ FAST: dict[str, dict[str, Any]] = {
 }
 
 PRESETS: dict[str, dict[str, dict[str, Any]]] = {"paper": PAPER, "polyrl": POLYRL, "fast": FAST}
+# The one default of `polyrl train`, `polyrl.train` and sweep files: the paper's numbers,
+# so a run that names no preset is the seed paper's experiment (1M env steps); `fast` is
+# named where minutes matter, as the suites, the demo and the tests do.
 DEFAULT_PRESET = "paper"
 
 
