@@ -25,5 +25,6 @@ _register_envs()
 _register_sb3_learners()
 
 from polyrl.api import benchmark, load, report, resume, sweep, train  # noqa: E402
+from polyrl.integrations.wandb_tracking import Tracking  # noqa: E402
 
-__all__ = ["__version__", "benchmark", "load", "report", "resume", "sweep", "train"]
+__all__ = ["Tracking", "__version__", "benchmark", "load", "report", "resume", "sweep", "train"]

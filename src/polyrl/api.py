@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from polyrl.checks import require_output_dir
+from polyrl.integrations.wandb_tracking import Tracking
 from polyrl.settings import DEFAULT_PRESET, get_preset, load_toml, resolve_config
 from polyrl.settings.keywords import split_keywords
 from polyrl.settings.merge import Sections
@@ -59,6 +60,7 @@ def train(
     force: bool = False,
     progress: bool = True,
     callback: Callable[[Any], Any] | None = None,
+    track: Tracking | bool = False,
     **settings: Any,
 ) -> Run:
     """Train on ``env`` into the run directory ``out``.
@@ -72,6 +74,9 @@ def train(
         progress: draw a progress bar on stderr.
         callback: for polyrl's own learners, called at each evaluation and checkpoint
             with a ``polyrl.training.session.RunEvent``; returning False stops the run.
+        track: log the run to Weights & Biases, everything its TensorBoard events hold
+            (True: W&B's default project; a ``Tracking`` names project, entity, group and
+            tags); wandb's ``WANDB_MODE=offline`` needs no account.
         **settings: any setting of ``polyrl train`` (``explorer``, ``agent``, ``steps``,
             ``seed``, ``env_kwargs`` (a dict of the task's keyword arguments), learner
             and strategy settings, ...).
@@ -83,8 +88,17 @@ def train(
     file_values = load_toml(config) if config is not None else None
     given = split_keywords({"env": env, **settings})
     return train_from_layers(
-        preset, file_values, given, out=out, force=force, progress=progress, callback=callback
-    )
+        preset, file_values, given, out=out, force=force, progress=progress, callback=callback,
+        track=_tracking(track),
+    )  # fmt: skip
+
+
+def _tracking(track: Tracking | bool) -> Tracking | None:
+    if isinstance(track, Tracking):
+        return track
+    if isinstance(track, bool):
+        return Tracking() if track else None
+    raise ValueError(f"track must be True, False or a polyrl.Tracking, got {track!r}")
 
 
 def train_from_layers(
@@ -96,20 +110,28 @@ def train_from_layers(
     force: bool = False,
     progress: bool = True,
     callback: Callable[[Any], Any] | None = None,
+    track: Tracking | None = None,
 ) -> Run:
     """Train from the three layers (preset < file < given), polyrl's learners or SB3's."""
     config = resolve_config(get_preset(preset), file_values, given)
     from polyrl.launch import start_run  # imported once the settings are valid
 
-    result = start_run(config, out, force=force, progress=progress, callback=callback)
+    result = start_run(config, out, force=force, progress=progress, callback=callback, track=track)
     return Run(result.path, result.env_step, result.last_eval, result.sps)
 
 
-def resume(out: str | os.PathLike, *, progress: bool = True, callback: Any = None) -> Run:
-    """Continue the run in ``out`` from its last checkpoint (``polyrl train --resume``)."""
+def resume(
+    out: str | os.PathLike,
+    *,
+    progress: bool = True,
+    callback: Any = None,
+    track: Tracking | bool = False,
+) -> Run:
+    """Continue the run in ``out`` from its last checkpoint (``polyrl train --resume``);
+    ``track`` as for ``train``, continuing the same W&B run."""
     from polyrl.launch import resume_run
 
-    result = resume_run(out, progress=progress, callback=callback)
+    result = resume_run(out, progress=progress, callback=callback, track=_tracking(track))
     return Run(result.path, result.env_step, result.last_eval, result.sps)
 
 

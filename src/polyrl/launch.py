@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from polyrl.integrations.sb3_learners import SB3
+from polyrl.integrations.wandb_tracking import Tracking, tracked
 from polyrl.settings import TrainConfig
 from polyrl.settings.explore_config import ExploreConfig
 from polyrl.settings.learners import JAX, declaration
@@ -72,8 +73,10 @@ def start_run(
     force: bool = False,
     progress: bool = True,
     callback: Any = None,
+    track: Tracking | None = None,
 ) -> RunResult:
-    """Train ``config`` into the new run directory ``out``.
+    """Train ``config`` into the new run directory ``out`` (tracked in W&B where ``track``
+    says where: ``polyrl.integrations.wandb_tracking``).
 
     Refused (ValueError, nothing written) where ``out`` already holds a run, unless
     ``force``, which removes that run's files first; and (``RunBusyError``) where another
@@ -90,11 +93,14 @@ def start_run(
             raise ValueError(_occupied(run_dir))
         family = FAMILIES[config.family]
         warn_if_idle(config.loop)  # any family: a run that never trains or never explores
-        with signals_held():  # from its first file on, a signal interrupts the run cleanly
+        with signals_held(), tracked(track, run_dir.path, config.to_dict()):
+            # from its first file on, a signal interrupts the run cleanly
             return family.start(config, run_dir, force=force, progress=progress, callback=callback)
 
 
-def resume_run(out: str | Path, *, progress: bool = True, callback: Any = None) -> RunResult:
+def resume_run(
+    out: str | Path, *, progress: bool = True, callback: Any = None, track: Tracking | None = None
+) -> RunResult:
     """Continue the run in ``out`` from its last checkpoint (from the start if it has none).
 
     Refused (ValueError, nothing written) where ``out`` is not a run directory, its config
@@ -116,7 +122,7 @@ def resume_run(out: str | Path, *, progress: bool = True, callback: Any = None) 
             )
         if config.to_dict() != config_dict:
             raise ValueError(f"{run_dir.file(CONFIG)} does not hold a resolved config")
-        with signals_held():
+        with signals_held(), tracked(track, run_dir.path, config_dict):
             return resume(config, run_dir, progress=progress, callback=callback)
 
 

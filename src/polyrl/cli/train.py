@@ -47,6 +47,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--force", action="store_true", help="overwrite the run already in --out")
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    _add_tracking(p)
     loop = p.add_argument_group("loop settings (defaults shown per preset)")
     for field in dataclasses.fields(LoopConfig):
         if field.name == "env_kwargs":  # KEY=VALUE items, not one value
@@ -117,7 +118,7 @@ def _train(args: argparse.Namespace) -> int:
                 "--resume takes the run's own settings from its config.json; drop "
                 f"{', '.join(_given_flags(args)) or 'the other options'}"
             )
-        result = resume(args.resume, progress=args.progress)
+        result = resume(args.resume, progress=args.progress, track=_tracking(args))
     else:
         if args.out is None:
             raise ValueError("--out DIR is required (or --resume DIR to continue a run)")
@@ -125,7 +126,7 @@ def _train(args: argparse.Namespace) -> int:
         file_values = load_toml(args.config) if args.config is not None else None
         result = train_from_layers(
             args.preset, file_values, values, out=out, force=args.force,
-            progress=args.progress,
+            progress=args.progress, track=_tracking(args),
         )  # fmt: skip
     summary = f"{result.path}: {result.env_step} env steps"
     if result.last_eval is not None:
@@ -134,6 +135,41 @@ def _train(args: argparse.Namespace) -> int:
         summary += f", {result.sps:.0f} steps/s"
     print(summary)
     return 0
+
+
+# --- tracking --------------------------------------------------------------------------------
+
+_TRACK_OPTIONS = ("project", "entity", "group", "tags")
+
+
+def _add_tracking(p: argparse.ArgumentParser) -> None:
+    group = p.add_argument_group(
+        'tracking (Weights & Biases, pip install "polyrl[track]"; WANDB_MODE=offline '
+        "needs no account)"
+    )
+    group.add_argument(
+        "--track",
+        action="store_true",
+        help="log the run to W&B: everything its TensorBoard events hold, as written",
+    )
+    group.add_argument("--track-project", metavar="NAME", help="W&B project")
+    group.add_argument("--track-entity", metavar="NAME", help="W&B user or team")
+    group.add_argument("--track-group", metavar="NAME", help="W&B group, e.g. a study's name")
+    group.add_argument("--track-tags", metavar="TAG,TAG", help="W&B tags, comma-separated")
+
+
+def _tracking(args: argparse.Namespace) -> Any:
+    """The run's ``Tracking``, None where --track is not given (refusing --track-* then)."""
+    from polyrl.integrations.wandb_tracking import Tracking
+
+    given = {k: getattr(args, f"track_{k}") for k in _TRACK_OPTIONS}
+    if not args.track:
+        named = [f"--track-{k}" for k, v in given.items() if v is not None]
+        if named:
+            raise ValueError(f"{', '.join(named)} {'needs' if len(named) == 1 else 'need'} --track")
+        return None
+    tags = given.pop("tags")
+    return Tracking(**given, tags=tuple(t.strip() for t in tags.split(",")) if tags else ())
 
 
 # --- building the options from the configs --------------------------------------------------
