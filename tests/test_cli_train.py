@@ -61,8 +61,8 @@ def test_train_on_hopper_writes_the_whole_run_directory(tmp_path, capsys) -> Non
 
     events = EventAccumulator(str(out / "tensorboard"))
     events.Reload()
-    assert [e.step for e in events.Scalars("eval_return")] == [1500, 3000]
-    assert [e.value for e in events.Scalars("eval_return")] == pytest.approx(evals)
+    assert [e.step for e in events.Scalars("eval/return_mean")] == [1500, 3000]
+    assert [e.value for e in events.Scalars("eval/return_mean")] == pytest.approx(evals)
 
 
 def _refused(argv: list[str], capsys, *phrases: str) -> str:

@@ -60,7 +60,7 @@ def train(
     force: bool = False,
     progress: bool = True,
     callback: Callable[[Any], Any] | None = None,
-    track: Tracking | bool = False,
+    track: Tracking | bool | None = None,
     **settings: Any,
 ) -> Run:
     """Train on ``env`` into the run directory ``out``.
@@ -93,12 +93,12 @@ def train(
     )  # fmt: skip
 
 
-def _tracking(track: Tracking | bool) -> Tracking | None:
-    if isinstance(track, Tracking):
+def _tracking(track: Tracking | bool | None) -> Tracking | None:
+    if track is None or isinstance(track, Tracking):
         return track
     if isinstance(track, bool):
         return Tracking() if track else None
-    raise ValueError(f"track must be True, False or a polyrl.Tracking, got {track!r}")
+    raise ValueError(f"track must be True, False, None or a polyrl.Tracking, got {track!r}")
 
 
 def train_from_layers(
@@ -125,7 +125,7 @@ def resume(
     *,
     progress: bool = True,
     callback: Any = None,
-    track: Tracking | bool = False,
+    track: Tracking | bool | None = None,
 ) -> Run:
     """Continue the run in ``out`` from its last checkpoint (``polyrl train --resume``);
     ``track`` as for ``train``, continuing the same W&B run."""
