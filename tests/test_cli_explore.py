@@ -88,10 +88,7 @@ def test_explore_on_the_maze(tmp_path):
     ("extra", "message"),
     [
         (["--explorer", "gausian"], "did you mean 'gaussian'"),
-        (
-            ["--explorer", "nope"],
-            "'nope'; valid: gaussian, gsde, none, ou, pink, polyrl, polyrl-2021",
-        ),
+        (["--explorer", "nope"], "did you mean 'none'? Valid: gaussian, gsde, none, ou, pink"),
         (["--explorer", "pink", "--param", "sequence_length=1"], "sequence_length must be"),
         (["--explorer", "ou", "--param", "sigma=-1"], "sigma must be >= 0"),
         (["--explorer", "ou", "--param", "sigmaa=1"], "did you mean 'sigma'"),
