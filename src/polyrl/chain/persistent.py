@@ -45,7 +45,8 @@ class PersistentChain:
         persistence_length: Lp > 0, in action units.
         step_size: bond length b0 > 0, in action units; smaller than every box width.
         angle_std: σ >= 0 of the bond angle, in radians.
-        low, high: box bounds, scalars or arrays of shape (d,).
+        low: the box's lower bounds, a scalar or an array of shape (d,).
+        high: its upper bounds, likewise.
         boundary: ``reflect`` (default), ``restart`` (the paper's rule), ``clip`` or
             ``none``; see ``polyrl.chain.box``.
         calibrate: choose θ̄ so that E[cos θ] = exp(-b0 / Lp) exactly (default), or use

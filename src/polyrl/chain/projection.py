@@ -31,7 +31,8 @@ class ProjectionChain:
     Args:
         dim: action dimension d >= 1. In d = 1 there is no perpendicular part, so the
             next action is |P| with the sign of A.
-        low, high: box bounds, scalars or arrays of shape (d,).
+        low: the box's lower bounds, a scalar or an array of shape (d,).
+        high: its upper bounds, likewise.
         angle_mean: λ, radians, in [0, π/2).
         angle_std: σ >= 0, radians (the notes' σ² = 7e-5 gives σ ≈ 0.0084).
         batch_size: number of chains B.

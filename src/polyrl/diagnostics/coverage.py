@@ -28,7 +28,8 @@ def occupied_fraction(
 
     Args:
         points: (n, d).
-        low, high: box bounds, scalars or (d,).
+        low: the box's lower bounds, a scalar or (d,).
+        high: its upper bounds, likewise.
         bins: cells per dimension.
     """
     x = np.asarray(points, dtype=np.float64)
