@@ -8,6 +8,7 @@ one folder.
 
 from __future__ import annotations
 
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -42,9 +43,9 @@ def task_section(doc: Document, task: str, runs: list[RunRecord], out: Path) -> 
     aggs = _final_returns(doc, slug, methods, out)
     accounting_table(doc, slug, methods, out)
     if compared:  # the compared runs' own aggregates: a method may have idle runs too
-        same = all(len(compared[label]) == len(methods[label]) for label in compared)
         _interpretation(doc, {
-            label: aggs[label] if same else aggregate([r.final_return for r in rs])
+            label: aggs[label] if len(rs) == len(methods[label])
+            else aggregate([r.final_return for r in rs])
             for label, rs in compared.items()
         })  # fmt: skip
     _probability_of_improvement(doc, slug, compared, out)
@@ -53,24 +54,14 @@ def task_section(doc: Document, task: str, runs: list[RunRecord], out: Path) -> 
 
 def _not_compared(doc: Document, runs: list[RunRecord]) -> None:
     """Which runs the curves and tables show but no comparison counts, and why."""
-    idle: dict[str, dict[str, int]] = {}
-    for r in runs:
-        for fact in r.idle:
-            idle.setdefault(r.label, {}).setdefault(fact, 0)
-            idle[r.label][fact] += 1
+    idle = Counter((r.label, fact) for r in runs for fact in r.idle)
     if not idle:
         return
     doc.paragraph(
         "Shown but not compared (the interpretation and the probability of improvement "
         "leave these runs out: ranking them would rank what they never did):"
     )
-    doc.bullets(
-        [
-            f"{label}: {n} run(s): {fact}"
-            for label, facts in sorted(idle.items())
-            for fact, n in sorted(facts.items())
-        ]
-    )
+    doc.bullets([f"{label}: {n} run(s): {fact}" for (label, fact), n in sorted(idle.items())])
 
 
 # --- learning curves --------------------------------------------------------------------------

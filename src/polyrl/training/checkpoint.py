@@ -65,9 +65,15 @@ def pack_buffer(buffer: replay.ReplayState) -> dict[str, Any]:
     """A replay buffer as numpy arrays, trimmed to its filled part when it has not wrapped."""
     host = jax.device_get(buffer)
     count, cursor = int(host.count), int(host.cursor)
-    filled = count if count == cursor else host.capacity
+    filled = _stored_rows(count, cursor, host.capacity)
     arrays = {name: np.asarray(getattr(host, name))[:filled] for name in _BUFFER_ARRAYS}
     return {"capacity": host.capacity, "count": count, "cursor": cursor, "arrays": arrays}
+
+
+def _stored_rows(count: int, cursor: int, capacity: int) -> int:
+    """The rows ``pack_buffer`` stores: up to the fill level until the buffer wraps round
+    (then count and cursor part), the whole buffer after."""
+    return count if count == cursor else capacity
 
 
 def unpack_buffer(packed: dict[str, Any]) -> replay.ReplayState:
@@ -175,7 +181,7 @@ def _check_buffers(node: Any, template: Any, path: str) -> None:
                 f"{path}: a replay buffer of capacity {capacity!r} where the run's config "
                 f"gives {template['capacity']}"
             )
-        filled = count if count == cursor else capacity
+        filled = _stored_rows(count, cursor, capacity)
         wrapped_ok = count == capacity and 0 <= cursor < capacity
         if not (0 <= count <= capacity and (count == cursor or wrapped_ok)) or rows != {filled}:
             raise ValueError(

@@ -71,7 +71,7 @@ class StorageFullError(WriteError):
             at = resumes_from()
             start = "from the start" if at is None else f"from its checkpoint at env step {at}"
             self.then = f"it resumes {start} with: polyrl train --resume {run}"
-        self.cause = str(cause) if isinstance(cause, WriteError) else f"{cause.strerror}"
+        self.cause = str(cause) if isinstance(cause, WriteError) else cause.strerror or str(cause)
 
     def __str__(self) -> str:
         return (
@@ -110,18 +110,16 @@ class RunLifecycle:
         except DivergedError as err:
             self.run_dir.write_failure(err, env_step=env_step(), diverged_at=err.env_step)
             raise
-        except OSError as err:
-            if err.errno not in _STORAGE_FULL:
-                self.run_dir.write_failure(err, env_step=env_step())
-                raise
-            full = StorageFullError(err, self.run_dir.path, env_step(), resumes_from)
-            with contextlib.suppress(OSError):  # status.json may not fit either: a run left
-                # "running" without its lock reads as interrupted (polyrl.training.run_lock)
-                self.run_dir.write_status(
-                    "interrupted", env_step=full.env_step, error=str(full), cause="storage full"
-                )
-            raise full from err
         except BaseException as err:
+            if isinstance(err, OSError) and err.errno in _STORAGE_FULL:
+                full = StorageFullError(err, self.run_dir.path, env_step(), resumes_from)
+                with contextlib.suppress(OSError):  # status.json may not fit either: a run
+                    # left "running" without its lock reads as interrupted (run_lock)
+                    self.run_dir.write_status(
+                        "interrupted", env_step=full.env_step, error=str(full),
+                        cause="storage full",
+                    )  # fmt: skip
+                raise full from err
             self.run_dir.write_failure(err, env_step=env_step())
             raise
 
