@@ -24,7 +24,17 @@ _register_envs()
 # that every layer that names learners knows them without importing a layer above it.
 _register_sb3_learners()
 
-from polyrl.api import benchmark, load, report, resume, sweep, train  # noqa: E402
+from polyrl.api import benchmark, load, report, resume, sweep, train, tune  # noqa: E402
 from polyrl.integrations.wandb_tracking import Tracking  # noqa: E402
 
-__all__ = ["Tracking", "__version__", "benchmark", "load", "report", "resume", "sweep", "train"]
+__all__ = [
+    "Tracking",
+    "__version__",
+    "benchmark",
+    "load",
+    "report",
+    "resume",
+    "sweep",
+    "train",
+    "tune",
+]

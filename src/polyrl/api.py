@@ -1,4 +1,5 @@
-"""polyrl from Python: train, resume, sweep, benchmark, report and load, each in one call.
+"""polyrl from Python: train, resume, sweep, benchmark, tune, report and load, each in one
+call.
 
     import polyrl
     run = polyrl.train("Hopper-v5", explorer="polyrl", agent="ddpg", preset="fast",
@@ -17,7 +18,7 @@ what it runs when it is called.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -184,6 +185,7 @@ def benchmark(
     seeds: int | None = None,
     steps: int | None = None,
     only: list[str] | None = None,
+    settings: Sequence[str | os.PathLike] = (),
     out: str | os.PathLike | None = None,
     backend: str = "local",
     workers: int | None = None,
@@ -196,15 +198,19 @@ def benchmark(
     (default ``studies/SUITE-BUDGET``), then write its report into ``out/report``.
 
     ``seeds`` and ``steps`` replace the budget's; ``only`` trains those runs of the suite
-    alone (the names its runs.csv lists). Rerunning skips what is done and resumes what
-    was interrupted; the report is written again from every run in ``out``.
+    alone (the names its runs.csv lists); ``settings`` are settings files laid over the
+    budget's tuned values (a tune's ``chosen.toml``, ``polyrl.tune``). Rerunning skips
+    what is done and resumes what was interrupted; the report is written again from every
+    run in ``out``.
     """
     from polyrl.experiments.runner import Execution
     from polyrl.experiments.study import reproduce_commands, run_suite_study
     from polyrl.experiments.suites import load_suite, select_runs
 
     execution = Execution(backend, workers, threads, address, retry_failed, progress)
-    whole = load_suite(suite, budget, seeds=seeds, steps=steps)
+    whole = load_suite(
+        suite, budget, seeds=seeds, steps=steps, settings=[Path(f) for f in settings]
+    )
     chosen = whole if only is None else select_runs(whole, only)
     default_out = Path("studies") / f"{whole.name}-{whole.budget}"
     where = require_output_dir("out", default_out if out is None else out)
@@ -216,6 +222,32 @@ def benchmark(
 
     page = suite_page(chosen, reproduce_commands(whole, steps), steps)
     return StudyResult(where, summary, build_report([where], where / "report", study=page))
+
+
+def tune(
+    file: str | os.PathLike,
+    *,
+    out: str | os.PathLike | None = None,
+    backend: str = "local",
+    workers: int | None = None,
+    threads: int = 1,
+    address: str | None = None,
+    progress: bool = True,
+) -> Any:
+    """Search the settings of tune file ``file`` with Optuna (``polyrl tune``) into
+    ``out`` (default ``tunes/<file name>``), its trials on the sweep's workers; returns its
+    summary (``polyrl.experiments.tuning.TuneSummary``: each part's trials by state and
+    best values, and ``chosen``, the settings file a suite takes with ``settings=``).
+    Rerunning continues the tune, after a kill too. Needs Optuna (``polyrl[tune]``)."""
+    from polyrl.experiments.runner import Execution
+    from polyrl.experiments.tune_file import load_tune
+    from polyrl.experiments.tuning import run_tune
+
+    file = Path(file)
+    spec = load_tune(file)
+    where = require_output_dir("out", Path("tunes") / file.stem if out is None else out)
+    execution = Execution(backend, workers, threads, address, False, progress)
+    return run_tune(spec, where, execution)
 
 
 def report(*paths: str | os.PathLike, out: str | os.PathLike = "report") -> Any:

@@ -126,15 +126,20 @@ def resume_run(
             return resume(config, run_dir, progress=progress, callback=callback)
 
 
-def run_sweep_point(config: TrainConfig | ExploreConfig, out: str | Path) -> Any:
+def run_sweep_point(
+    config: TrainConfig | ExploreConfig, out: str | Path, *, callback: Any = None
+) -> Any:
     """A sweep's run, whose lock the caller holds: resumed where it began and its family
     resumes, else trained from the start (over whatever a failed start left); a
-    pure-exploration run (a study's coverage run) is taken whole."""
+    pure-exploration run (a study's coverage run) is taken whole. ``callback`` reaches
+    the runs of families that resume (polyrl's own learners), which can stop cleanly."""
     if isinstance(config, ExploreConfig):
         return run_exploration(config, RunDirectory(out), force=True, progress=False)
-    if (Path(out) / CONFIG).exists() and FAMILIES[config.family].resume is not None:
-        return resume_run(out, progress=False)
-    return start_run(config, out, force=True, progress=False)
+    if FAMILIES[config.family].resume is None:
+        return start_run(config, out, force=True, progress=False)
+    if (Path(out) / CONFIG).exists():
+        return resume_run(out, progress=False, callback=callback)
+    return start_run(config, out, force=True, progress=False, callback=callback)
 
 
 def _refuse_nested(path: Path) -> None:

@@ -33,6 +33,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="env steps per run in place of the budget's (a quick look; not the study)",
     )
     p.add_argument(
+        "--settings",
+        action="append",
+        type=Path,
+        default=[],
+        metavar="FILE",
+        help="a settings file (TOML) laid over the budget's tuned values, as a tune's "
+        "chosen.toml (polyrl tune); repeatable, later files on top",
+    )
+    p.add_argument(
         "--out",
         default=None,  # a string, not a Path: Path("") would be the current folder
         help="study directory (default: studies/SUITE-BUDGET)",
@@ -59,12 +68,15 @@ def run(args: argparse.Namespace) -> int:
         return _dry_run(args)
     from polyrl.api import benchmark
 
-    whole = load_suite(args.suite, args.budget, seeds=args.seeds, steps=args.steps)
+    whole = load_suite(
+        args.suite, args.budget, seeds=args.seeds, steps=args.steps, settings=args.settings
+    )
     print(_describe(whole if args.only is None else select_runs(whole, args.only)), flush=True)
     study = benchmark(
         args.suite, budget=args.budget, seeds=args.seeds, steps=args.steps, only=args.only,
-        out=args.out, backend=args.backend, workers=args.workers, threads=args.threads,
-        address=args.address, retry_failed=args.retry_failed, progress=args.progress,
+        settings=args.settings, out=args.out, backend=args.backend, workers=args.workers,
+        threads=args.threads, address=args.address, retry_failed=args.retry_failed,
+        progress=args.progress,
     )  # fmt: skip
     print_summary(study.summary, study.path)
     if study.report is None:
@@ -77,7 +89,9 @@ def run(args: argparse.Namespace) -> int:
 def _dry_run(args: argparse.Namespace) -> int:
     """List the runs and estimate the study's wall time from short runs timed now."""
     workers = (os.cpu_count() or 1) if args.workers is None else args.workers
-    whole = load_suite(args.suite, args.budget, seeds=args.seeds, steps=args.steps)
+    whole = load_suite(
+        args.suite, args.budget, seeds=args.seeds, steps=args.steps, settings=args.settings
+    )
     suite = whole if args.only is None else select_runs(whole, args.only)
     default_out = Path("studies") / f"{suite.name}-{suite.budget}"
     out = require_output_dir("--out", default_out if args.out is None else args.out)

@@ -33,6 +33,7 @@ COMMANDS: tuple[tuple[str, str, str], ...] = (
     ("envs", "polyrl.cli.envs", "list the tasks polyrl knows"),
     ("sweep", "polyrl.cli.sweep", "run a grid of training runs (local or Ray)"),
     ("benchmark", "polyrl.cli.benchmark", "run a named benchmark suite and report it"),
+    ("tune", "polyrl.cli.tune", "search a strategy's or learner's settings with Optuna"),
     ("status", "polyrl.cli.status", "show the runs of a sweep and their state"),
     ("report", "polyrl.cli.report", "figures, tables and statistics from runs"),
 )

@@ -31,9 +31,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_backend_arguments(p)
 
 
-def add_backend_arguments(p: argparse.ArgumentParser) -> None:
-    """Where and how the runs of a grid execute: the options ``polyrl sweep`` and
-    ``polyrl benchmark`` share."""
+def add_backend_arguments(p: argparse.ArgumentParser, *, retry: bool = True) -> None:
+    """Where and how the runs of a grid execute: the options ``polyrl sweep``,
+    ``polyrl benchmark`` and ``polyrl tune`` share (``--retry-failed`` where ``retry``)."""
     p.add_argument("--backend", default="local", help=f"one of {', '.join(BACKENDS)}")
     p.add_argument(
         "--workers",
@@ -52,7 +52,8 @@ def add_backend_arguments(p: argparse.ArgumentParser) -> None:
         default=None,
         help="Ray cluster address HOST:PORT to join (default: start a local Ray)",
     )
-    p.add_argument("--retry-failed", action="store_true", help="rerun runs that failed")
+    if retry:
+        p.add_argument("--retry-failed", action="store_true", help="rerun runs that failed")
     p.add_argument(
         "--no-progress", dest="progress", action="store_false", help="no progress display"
     )

@@ -100,7 +100,7 @@ def run_sweep(
     todo, skipped = runs_to_do(store, retry_failed)
     bar = tqdm(total=len(runs), desc="sweep", unit="run", disable=not progress, smoothing=0)
     try:
-        with _sigterm_as_ctrl_c():
+        with sigterm_as_ctrl_c():
             _wait_for(store, {backend.submit(name) for name in todo}, bar)
     except KeyboardInterrupt:
         backend.interrupt()  # the runs stop at a safe point; a rerun resumes them
@@ -137,7 +137,7 @@ def _wait_for(store: SweepStore, pending: set[cf.Future], bar: tqdm) -> None:
 
 
 @contextlib.contextmanager
-def _sigterm_as_ctrl_c() -> Iterator[None]:
+def sigterm_as_ctrl_c() -> Iterator[None]:
     """SIGTERM to the sweep does what Ctrl-C does (handlers can be set in the main thread
     only; elsewhere the process's own stay)."""
     if threading.current_thread() is not threading.main_thread():

@@ -71,6 +71,7 @@ def run_suite_study(suite: SuiteRuns, out: Path, execution: Execution) -> SweepS
 def study_command(suite: SuiteRuns, steps: int | None) -> list[str]:
     """The command line of the study of ``suite`` (without --only and --out)."""
     command = ["polyrl", "benchmark", suite.name, "--budget", suite.budget]
+    command += [arg for file in suite.settings for arg in ("--settings", str(file))]
     return [*command, "--seeds", str(suite.seeds), *(["--steps", str(steps)] if steps else [])]
 
 

@@ -38,6 +38,7 @@ part's so that one budget sizes every part alike.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -71,6 +72,7 @@ class SuiteRuns:
         runs: every run, in a stable order, names unique across the parts.
         coverage_steps, coverage_seeds: the [coverage] table (0 steps: none), for the
             report's measure of each strategy alone.
+        settings: the settings files given beside the budget's own (``load_suite``).
     """
 
     name: str
@@ -84,6 +86,7 @@ class SuiteRuns:
     runs: list[RunPoint]
     coverage_steps: int = 0
     coverage_seeds: int = 0
+    settings: tuple[Path, ...] = ()  # settings files laid over the budget's (``load_suite``)
 
 
 def suite_names() -> list[str]:
@@ -104,7 +107,12 @@ def budget_names(name: str) -> list[str]:
 
 
 def load_suite(
-    name: str, budget: str = "small", *, seeds: int | None = None, steps: int | None = None
+    name: str,
+    budget: str = "small",
+    *,
+    seeds: int | None = None,
+    steps: int | None = None,
+    settings: Sequence[str | Path] = (),
 ) -> SuiteRuns:
     """Suite ``name`` at ``budget``, every run expanded and validated.
 
@@ -113,6 +121,9 @@ def load_suite(
         budget: one of the suite's budgets (``budget_names(name)``).
         seeds: seeds per cell in place of the budget's, >= 1.
         steps: env steps per run in place of the budget's, >= 1.
+        settings: settings files (TOML, as ``settings/NAME.toml``: a tune's
+            ``chosen.toml``, say) laid over the budget's included ones, in order, under
+            the budget's own values.
 
     Raises:
         ValueError: naming the unknown suite or budget (with the valid ones), the bad
@@ -130,7 +141,7 @@ def load_suite(
         1,
     )
     first_seed = require_int_at_least(f"{where} first_seed", chosen.get("first_seed", 0), 0)
-    overlay = _budget_values(chosen, where)
+    overlay = _budget_values(chosen, where, [Path(f) for f in settings])
     if steps is not None:
         overlay["steps"] = require_int_at_least("--steps", steps, 1)
     envs = data.get("env")
@@ -180,6 +191,7 @@ def load_suite(
         coverage_seeds=require_int_at_least(
             f"suite file {str(path)!r} [coverage] seeds", coverage.get("seeds", 3), 1
         ),
+        settings=tuple(Path(f) for f in settings),
     )
 
 
@@ -219,8 +231,9 @@ def settings_names() -> list[str]:
     return sorted(p.stem for p in SETTINGS_DIR.glob("*.toml"))
 
 
-def _budget_values(budget: dict[str, Any], where: str) -> dict[str, Any]:
-    """A budget's [base] values: its ``include`` files in order, then its own on top."""
+def _budget_values(budget: dict[str, Any], where: str, files: list[Path]) -> dict[str, Any]:
+    """A budget's [base] values: its ``include`` files in order, then ``files``, then its
+    own on top."""
     names = budget.get("include", [])
     if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
         raise ValueError(f"{where} include must be a list of settings names, got {names!r}")
@@ -230,6 +243,8 @@ def _budget_values(budget: dict[str, Any], where: str) -> dict[str, Any]:
         if name not in known:
             raise ValueError(f"{where} include: " + unknown_name_message("settings", name, known))
         values = _overlay(values, read_toml(SETTINGS_DIR / f"{name}.toml", "settings file"))
+    for file in files:
+        values = _overlay(values, read_toml(file, "settings file"))
     return _overlay(values, {k: v for k, v in budget.items() if k not in BUDGET_KEYS})
 
 

@@ -19,7 +19,9 @@ status.json with the traceback, and its code says what happened:
     0  completed        1  failed        3  another process holds the run
     4  interrupted (SIGINT or SIGTERM; its status says so, and a rerun resumes it)
 
-A run stopped by a full disk exits 1, its status interrupted, so a rerun resumes it.
+A run stopped by a full disk exits 1, its status interrupted, so a rerun resumes it. A run
+asked to stop (``RunDirectory.request_stop``: a tuner pruning a trial) stops at its next
+evaluation or checkpoint and exits 0, its status completed with ``stopped`` saying why.
 """
 
 from __future__ import annotations
@@ -64,7 +66,7 @@ def run_one(sweep_dir: str, name: str) -> int:
         # Imported here: the training stack (JAX) loads only in the process that trains.
         from polyrl.launch import run_sweep_point
 
-        run_sweep_point(store.config(name), path)
+        run_sweep_point(store.config(name), path, callback=_stop_when_asked(run_dir))
         return EXIT_COMPLETED
     except KeyboardInterrupt:  # the run wrote its status (polyrl.training.interruption)
         return EXIT_INTERRUPTED
@@ -77,6 +79,21 @@ def run_one(sweep_dir: str, name: str) -> int:
         return EXIT_FAILED
     finally:
         lock.release()
+
+
+def _stop_when_asked(run_dir: RunDirectory):
+    """The run's callback: at each evaluation and checkpoint, stop the run where a stop
+    was asked of it (``RunDirectory.request_stop``); it ends completed, with ``stopped``
+    saying why, so that a sweep counts it done."""
+
+    def callback(event: object) -> bool:
+        reason = run_dir.stop_requested()
+        if reason is None:
+            return True
+        print(f"stopping: {reason}", flush=True)
+        return False
+
+    return callback
 
 
 def run_logged(sweep_dir: str, name: str) -> int:

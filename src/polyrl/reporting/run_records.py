@@ -126,6 +126,8 @@ def _read_run(d: Path) -> tuple[RunRecord | None, str]:
         return None, "no status.json"
     if status.get("state") != "completed":
         return None, f"run {_unfinished(d, status.get('state'))}"
+    if status.get("stopped"):  # its returns are of a shorter budget than its config's
+        return None, f"stopped before its budget ({status['stopped']})"
     try:
         config = run.read_config()
         loop = config["loop"]

@@ -11,6 +11,7 @@
     policy-best.*     the same, at the best evaluation
     model.zip         an SB3 run's trained model
     evaluation.json   the last ``polyrl evaluate`` of the run
+    stop-request.txt  a stop asked from outside (a tuner pruning the run), with its reason
     tensorboard/      TensorBoard events (``polyrl.training.tensorboard_events``)
 
 Anything that trains, here or in a grid of runs, writes this format through
@@ -48,6 +49,9 @@ CONFIG, METRICS, EXPLORATION, CHECKPOINT, STATUS = (
 # The pickled checkpoint of polyrl before checkpoint format 2: never read (resuming a run
 # that has one is refused), but removed with the other run files.
 LEGACY_CHECKPOINT = "checkpoint.pkl"
+# A stop asked of the run from outside its process (``RunDirectory.request_stop``). Not a
+# run file that clear() removes: a stop asked of a run not yet started holds at its start.
+STOP_REQUEST = "stop-request.txt"
 RUN_FILES = (
     CONFIG,
     METRICS,
@@ -155,6 +159,21 @@ class RunDirectory:
         return self.path / name
 
     # --- status ---------------------------------------------------------------------------
+
+    def request_stop(self, reason: str) -> None:
+        """Ask the process training this run to stop it at its next evaluation or
+        checkpoint (``stop_requested``): a sweep's worker then ends it as completed, with
+        ``stopped`` saying ``reason`` (a tuner prunes a trial this way)."""
+        atomic.write_text(self.file(STOP_REQUEST), reason)
+
+    def stop_requested(self) -> str | None:
+        """The reason of a stop asked for by ``request_stop``, or None where none was."""
+        try:
+            return self.file(STOP_REQUEST).read_text(encoding="utf-8").strip() or "stop requested"
+        except FileNotFoundError:
+            return None
+        except (OSError, UnicodeDecodeError):
+            return "stop requested"  # a stop file that cannot be read still asks to stop
 
     def status(self) -> dict[str, Any] | None:
         """The contents of status.json, or None where there is none; raises ValueError,
