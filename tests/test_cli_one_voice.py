@@ -48,7 +48,7 @@ def _help(parser, command):
     return sub.choices[command].format_help()
 
 
-@pytest.mark.parametrize("command", ["train", "sweep", "benchmark", "evaluate", "report"])
+@pytest.mark.parametrize("command", ["train", "sweep", "benchmark", "tune", "evaluate", "report"])
 def test_help_shows_no_empty_or_meaningless_default(command):
     text = " ".join(_help(build_parser(), command).split())  # lines joined as read
     assert "(default: None)" not in text

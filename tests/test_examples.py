@@ -15,6 +15,10 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 RUNS = {
     "train_and_load.py": (["--steps", "300", "--out", "run"], "one episode of the loaded policy"),
     "sb3_drop_in.py": (["--steps", "300"], "TD3 with PolyRL action noise, 300 steps: return"),
+    "tune_noise.py": (
+        ["--trials", "2", "--steps", "400", "--out", "tune"],
+        "the dense suite would run with sigma",
+    ),
     "sweep_and_report.py": (
         ["--steps", "300", "--seeds", "2", "--out", "sweep"],
         "4 of 4 runs completed",

@@ -24,8 +24,6 @@ from polyrl.cli.main import main
 from polyrl.experiments.suites import load_suite
 from polyrl.training.run_dir import RunDirectory
 
-pytest.importorskip("optuna")  # the tune extra; CI installs it with dev
-
 TUNE = """
 description = "the noises' scale on Pendulum, tiny"
 preset = "fast"
@@ -224,3 +222,20 @@ def test_a_run_asked_to_stop_ends_completed_at_its_next_safe_point(tmp_path, swe
     status = RunDirectory(SweepStore(out).run_path(run.name)).status()
     assert status["state"] == "completed" and status["stopped"].startswith("the callback")
     assert status["env_step"] < 600  # at its first evaluation or checkpoint, whichever first
+
+
+def test_without_optuna_the_tune_is_refused_saying_how_to_install_it(tmp_path, monkeypatch):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_optuna(name, *args, **kwargs):
+        if name == "optuna" or name.startswith("optuna."):
+            raise ImportError("No module named 'optuna'")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_optuna)
+    file = _write(tmp_path, TUNE)
+    with pytest.raises(ValueError, match=r'tuning needs Optuna.*pip install "polyrl\[tune\]"'):
+        polyrl.tune(file, out=tmp_path / "out", workers=1, progress=False)
+    assert not (tmp_path / "out").exists()

@@ -36,7 +36,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--settings",
         action="append",
         type=Path,
-        default=[],
+        default=None,
         metavar="FILE",
         help="a settings file (TOML) laid over the budget's tuned values, as a tune's "
         "chosen.toml (polyrl tune); repeatable, later files on top",
@@ -69,12 +69,12 @@ def run(args: argparse.Namespace) -> int:
     from polyrl.api import benchmark
 
     whole = load_suite(
-        args.suite, args.budget, seeds=args.seeds, steps=args.steps, settings=args.settings
+        args.suite, args.budget, seeds=args.seeds, steps=args.steps, settings=args.settings or ()
     )
     print(_describe(whole if args.only is None else select_runs(whole, args.only)), flush=True)
     study = benchmark(
         args.suite, budget=args.budget, seeds=args.seeds, steps=args.steps, only=args.only,
-        settings=args.settings, out=args.out, backend=args.backend, workers=args.workers,
+        settings=args.settings or (), out=args.out, backend=args.backend, workers=args.workers,
         threads=args.threads, address=args.address, retry_failed=args.retry_failed,
         progress=args.progress,
     )  # fmt: skip
@@ -90,7 +90,7 @@ def _dry_run(args: argparse.Namespace) -> int:
     """List the runs and estimate the study's wall time from short runs timed now."""
     workers = (os.cpu_count() or 1) if args.workers is None else args.workers
     whole = load_suite(
-        args.suite, args.budget, seeds=args.seeds, steps=args.steps, settings=args.settings
+        args.suite, args.budget, seeds=args.seeds, steps=args.steps, settings=args.settings or ()
     )
     suite = whole if args.only is None else select_runs(whole, args.only)
     default_out = Path("studies") / f"{suite.name}-{suite.budget}"
