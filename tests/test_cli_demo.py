@@ -28,7 +28,7 @@ def test_demo_opens_with_coverage_then_returns_for_each_strategy(tmp_path, capsy
     rows = (out / "report" / "polyrl_Maze2D-v0_state_coverage.csv").read_text().splitlines()
     assert rows[0] == "strategy,seed,steps,free_cells_visited,free_cells,area"
     assert {r.split(",")[0] for r in rows[1:]} == set(STRATEGIES)
-    assert all(1 <= int(r.split(",")[3]) <= 32 for r in rows[1:])
+    assert all(1 <= int(r.split(",")[3]) <= 20 for r in rows[1:])  # the room: 20 free cells
     assert "gaussian + ddpg: 1, pink + ddpg: 1, polyrl + ddpg: 1, polyrl-2021 + ddpg: 1" in md
 
 

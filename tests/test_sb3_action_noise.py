@@ -146,3 +146,33 @@ def test_the_old_signature_is_refused_with_the_new_call():
 def test_bad_noise_settings_are_refused(kwargs, message):
     with pytest.raises(ValueError, match=message):
         PolyRLActionNoise(1, **{"seed": 0, **kwargs})
+
+
+def test_the_drop_in_chain_takes_its_time_scale_from_the_tuning_study():
+    """At its defaults the chain persists 20 steps with a step of 0.2% of the box's width
+    (the suites' tuned b0 = 0.004 at Lp = 0.08 in [-1, 1]); the paper's values walk so
+    little in a 200-step episode that the noise is nearly a constant offset."""
+    noise = PolyRLActionNoise(2, seed=0)
+    assert noise.explorer.params.step_size == pytest.approx(0.004)
+    assert noise.explorer.params.persistence_length == pytest.approx(0.08)
+    drop_in = np.array([noise() for _ in range(200)])
+    paper = PolyRLActionNoise(2, seed=0, persistence_length=0.08, step_size=0.0004)
+    walked = np.array([paper() for _ in range(200)])
+    # Seeded: these ranges are 0.26-0.34 and 0.03-0.06 per dimension; the bounds leave
+    # room on both sides while telling the two time scales apart.
+    assert (np.ptp(drop_in, axis=0) > 0.15).all()
+    assert (np.ptp(walked, axis=0) < 0.1).all()
+
+
+def test_the_chain_s_own_terms_scale_with_its_box_and_replace_one_another():
+    # The box is [-scale * half_width, scale * half_width] = [-1.5, 1.5]: width 3.
+    noise = PolyRLActionNoise(1, seed=0, scale=0.5, half_width=3.0, persistence_steps=10,
+                              relative_step=0.01)  # fmt: skip
+    assert noise.explorer.params.step_size == pytest.approx(0.03)
+    assert noise.explorer.params.persistence_length == pytest.approx(0.3)
+    given = PolyRLActionNoise(1, seed=0, step_size=0.01)  # persistence: 20 of its steps
+    assert given.explorer.params.persistence_length == pytest.approx(0.2)
+    with pytest.raises(ValueError, match="give step_size or relative_step, not both"):
+        PolyRLActionNoise(1, seed=0, step_size=0.01, relative_step=0.01)
+    with pytest.raises(ValueError, match="persistence_steps must be > 0"):
+        PolyRLActionNoise(1, seed=0, persistence_steps=0)

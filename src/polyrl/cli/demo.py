@@ -1,19 +1,22 @@
 """A small comparison where exploration matters: PolyRL against Gaussian and pink noise in
-the maze, end to end.
+a sparse-reward room, end to end.
 
-polyrl/Maze2D-v0 pays 1 only on entering the goal cell, in the corner farthest from the
-start along a winding corridor, so a learner learns nothing until its exploration gets
-there. The demo
+The task is polyrl/Maze2D-v0 with an open room for its layout (5 x 4 free cells, the
+start in one corner and the goal in the farthest) and episodes of 200 steps. It pays 1
+only on entering the goal cell, so a learner learns nothing until its exploration gets
+there; the room is small enough that, within the demo's budget, some runs find the goal
+often enough for DDPG to learn to go there. The demo
 
-1. drives the maze with each strategy alone (no learning), equal steps, several seeds,
+1. drives the room with each strategy alone (no learning), equal steps, several seeds,
    and measures the free cells each visits: the state coverage;
 2. trains DDPG with each (PolyRL's two forms, Gaussian and pink noise) for a few seeds;
    both are the runs of one study on the local backend (a sweep, so both cores work and
-   an interrupted demo resumes where it stopped);
+   an interrupted demo resumes where it stopped), its progress drawn as the runs train;
 3. writes the report: the coverage first, then how many training episodes found the
    goal, then the returns, each stated plainly whichever way it falls.
 
-About 5 minutes on 2 CPU cores with the defaults (5 seeds x 4 methods of 20,000 steps).
+About 5 minutes on 2 CPU cores with the defaults (5 seeds x 4 methods of 10,000 steps;
+README.md gives the time measured).
 """
 
 from __future__ import annotations
@@ -29,8 +32,21 @@ from polyrl.experiments.sweep_file import load_sweep
 
 TASK = "polyrl/Maze2D-v0"
 STRATEGIES = ("polyrl", "polyrl-2021", "gaussian", "pink")
-# Pure exploration is cheap (numpy only): 20,000 steps per seed take seconds.
-COVERAGE_STEPS = 20_000
+# An open room: the goal is 4 cells right and 3 up of the start, about 60 steps at full
+# speed, which a persistent walk covers and a walk that turns every step does not.
+ROOM = """\
+#######
+#....G#
+#.....#
+#.....#
+#S....#
+#######
+"""
+EPISODE_STEPS = 200
+# Pure exploration is cheap (numpy only): 2,000 steps (10 episodes) per seed take a
+# second, and are few enough that the strategies' coverage still differs.
+COVERAGE_STEPS = 2_000
+LOG_EVERY = 1_000  # the fast preset's; evaluations fall on its rows
 
 # The maze's observation is its 2-D position: small networks learn it, at several times
 # the speed of the fast preset's (256, 256).
@@ -44,6 +60,11 @@ eval_every = {eval_every}
 eval_episodes = 5
 buffer_size = 100000
 exploration_buffer_size = 100000
+
+[base.env_kwargs]
+max_episode_steps = {episode_steps}
+layout = '''
+{layout}'''
 
 [base.agent]
 hidden_sizes = [64, 64]
@@ -60,7 +81,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     # A string, not a Path: Path("") would turn an empty --out into the current folder.
     p.add_argument("--out", default="polyrl-demo", help="output folder")
     p.add_argument("--seeds", type=int, default=5, help="seeds per method")
-    p.add_argument("--steps", type=int, default=20_000, help="env steps per training run")
+    p.add_argument("--steps", type=int, default=10_000, help="env steps per training run")
     p.add_argument(
         "--coverage-steps",
         type=int,
@@ -85,14 +106,18 @@ def run(args: argparse.Namespace) -> int:
     out = require_output_dir("--out", args.out)
     sweep_file = out / "demo.toml"
     names = ", ".join(f'"{s}"' for s in STRATEGIES)
+    eval_every = max(LOG_EVERY, steps // 5 // LOG_EVERY * LOG_EVERY)  # 5 evaluations
     text = SWEEP.format(
-        task=TASK, steps=steps, eval_every=max(1000, steps // 4), seeds=seeds, strategies=names
-    )
+        task=TASK, steps=steps, eval_every=eval_every, seeds=seeds, strategies=names,
+        episode_steps=EPISODE_STEPS, layout=ROOM,
+    )  # fmt: skip
     atomic.write_text(sweep_file, text)
     runs = expand(load_sweep(sweep_file))
     print(
-        f"polyrl demo: {len(STRATEGIES)} strategies on {TASK}: {seeds} seed(s) each of "
-        f"{coverage_steps} steps alone, then {len(runs)} DDPG runs of {steps} steps"
+        f"polyrl demo: {len(STRATEGIES)} strategies in a sparse-reward room ({TASK}, an "
+        f"open layout, {EPISODE_STEPS}-step episodes): {seeds} seed(s) each of "
+        f"{coverage_steps} steps alone, then {len(runs)} DDPG runs of {steps} steps",
+        flush=True,
     )
     # Each strategy alone with the parameters it trains with, on the same workers.
     study = out / "sweep"
@@ -100,9 +125,11 @@ def run(args: argparse.Namespace) -> int:
     if summary.failed:
         print(f"{summary.failed} run(s) failed; see `polyrl status {study}`")
     page = StudyPage(
-        f"polyrl demo: does the exploration strategy decide what DDPG learns in a "
-        f"sparse-reward maze? {TASK}, {seeds} seed(s) per strategy, {steps} env steps "
-        "per training run; first where each strategy goes, then what DDPG learns.",
+        f"polyrl demo: does the exploration strategy decide what DDPG learns where the "
+        f"reward is sparse? {TASK} with an open 5 x 4 room for its layout (start and goal "
+        f"in opposite corners, reward 1 on entering the goal, {EPISODE_STEPS}-step "
+        f"episodes), {seeds} seed(s) per strategy, {steps} env steps per training run; "
+        "first where each strategy goes, then what DDPG learns.",
         goal_tasks=[TASK],
         coverage_first=True,
     )

@@ -22,6 +22,7 @@ from polyrl.checks import require_choice, require_int_at_least
 from polyrl.experiments.backends import BACKENDS, Backend, make_backend
 from polyrl.experiments.grid import RunPoint
 from polyrl.experiments.store import SweepStore
+from polyrl.settings.explore_config import ExploreConfig
 
 POLL_S = 0.5
 
@@ -101,7 +102,8 @@ def run_sweep(
     bar = tqdm(total=len(runs), desc="sweep", unit="run", disable=not progress, smoothing=0)
     try:
         with sigterm_as_ctrl_c():
-            _wait_for(store, {backend.submit(name) for name in todo}, bar)
+            budgets = {r.name: _budget(r) for r in runs}
+            _wait_for(store, {backend.submit(name) for name in todo}, bar, budgets)
     except KeyboardInterrupt:
         backend.interrupt()  # the runs stop at a safe point; a rerun resumes them
         raise
@@ -117,17 +119,34 @@ def run_sweep(
     )
 
 
-def _wait_for(store: SweepStore, pending: set[cf.Future], bar: tqdm) -> None:
-    """Wait for the runs of ``pending``, drawing the sweep's progress as it changes; each
-    poll reads the runs' status files alone (the manifest's names are read once)."""
+def _budget(run: RunPoint) -> int:
+    """A run's env steps in all: a training run's budget, or a coverage run's steps."""
+    config = run.config
+    return config.steps if isinstance(config, ExploreConfig) else config.loop.steps
+
+
+def _wait_for(
+    store: SweepStore, pending: set[cf.Future], bar: tqdm, budgets: dict[str, int]
+) -> None:
+    """Wait for the runs of ``pending``, drawing the sweep's progress as it changes: the
+    runs done, and the share of its budget each running run has trained (its status's
+    env step, published at every metrics row), so that the bar moves within long runs.
+    Each poll reads the runs' status files alone (the manifest's names are read once)."""
     shown, names = None, store.names()
     while True:
-        counts = Counter(s.state for s in store.states(names))
-        now = (counts["completed"], counts["running"], counts["failed"])
+        states = store.states(names)
+        counts = Counter(s.state for s in states)
+        partial = sum(
+            min(1.0, (s.env_step or 0) / budgets[s.name])
+            for s in states
+            if s.state == "running" and budgets.get(s.name)
+        )
+        done = round(counts["completed"] + counts["failed"] + partial, 2)
+        now = (done, counts["completed"], counts["running"], counts["failed"])
         if now != shown:  # redraw on change; tqdm ticks the elapsed time itself
             shown = now
-            bar.n = counts["completed"] + counts["failed"]
-            bar.set_postfix(completed=now[0], running=now[1], failed=now[2], refresh=False)
+            bar.n = done
+            bar.set_postfix(completed=now[1], running=now[2], failed=now[3], refresh=False)
             bar.refresh()
         if not pending:
             return

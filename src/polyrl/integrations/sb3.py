@@ -33,6 +33,13 @@ from polyrl.explore import end_episodes, explorer_names, make_explorer
 # These strategies judge or switch on the observation, which SB3's noise never sees; gSDE
 # is SB3's own exploration of SAC's policy, not noise added to an action.
 NOT_NOISE = ("polyrl-2021", "warmup", "gsde")
+# The drop-in chain's time scale in its own terms, from the tuning study that chose the
+# suites' values (suite_files/settings/tuned-small.toml: b0 = 0.004 at Lp = 0.08 in a box
+# of width 2): a persistence Lp / b0 of 20 steps and a step b0 of 0.2% of the box's width.
+# The paper's values (b0 = 0.0004, 200 steps) walk 0.08 of the box in a 200-step episode:
+# a near-constant offset, not noise, for a learner's own episodes.
+DROP_IN_PERSISTENCE_STEPS = 20.0
+DROP_IN_RELATIVE_STEP = 0.002
 
 
 class PolyRLActionNoise(VectorizedActionNoise):
@@ -55,7 +62,13 @@ class PolyRLActionNoise(VectorizedActionNoise):
             polyrl's own loops. Default 1: the strategy runs in SB3's units.
         dtype: dtype of the noise handed to SB3.
         **params: the strategy's own parameters (for ``polyrl``: persistence_length,
-            step_size, angle_std, boundary), in the units of [-scale, scale].
+            step_size, angle_std, boundary), in the units of [-scale, scale]. For
+            ``polyrl`` the chain's time scale may be given in its own terms instead:
+            ``persistence_steps`` (Lp / b0, in env steps, default
+            ``DROP_IN_PERSISTENCE_STEPS`` = 20) and ``relative_step`` (b0 as a share of
+            the box's width, the mean over dimensions, default ``DROP_IN_RELATIVE_STEP`` =
+            0.002), the values the suites' tuning study chose; a ``step_size`` or
+            ``persistence_length`` given replaces its counterpart.
 
     ``__call__`` returns (B, d), or (d,) when B = 1, as SB3 expects.
     """
@@ -93,6 +106,9 @@ class PolyRLActionNoise(VectorizedActionNoise):
         self.half_width = np.broadcast_to(np.asarray(half_width, dtype=np.float64), (self.dim,))
         if not (np.all(np.isfinite(self.half_width)) and np.all(self.half_width > 0)):
             raise ValueError(f"half_width must be finite and > 0, got {half_width!r}")
+        if explorer == "polyrl":
+            width = 2.0 * self.scale * float(np.mean(self.half_width))
+            params = chain_time_scale_params(params, width)
         self.explorer = make_explorer(
             explorer,
             low=-self.scale * self.half_width,
@@ -137,6 +153,29 @@ class PolyRLActionNoise(VectorizedActionNoise):
             f"PolyRLActionNoise({self.dim}, n_envs={self.n_envs}, "
             f"explorer={self.explorer_name!r}, scale={self.scale})"
         )
+
+
+def chain_time_scale_params(params: dict[str, Any], width: float) -> dict[str, Any]:
+    """``params`` of the ``polyrl`` chain with its step and persistence length in action
+    units: ``step_size`` as given, else ``relative_step`` x ``width``; ``persistence_length``
+    as given, else ``persistence_steps`` x the step (the drop-in defaults where neither
+    form is given). Giving both forms of one is refused."""
+    params = dict(params)
+    persistence_steps = params.pop("persistence_steps", None)
+    relative_step = params.pop("relative_step", None)
+    for given, other in (("step_size", relative_step), ("persistence_length", persistence_steps)):
+        if given in params and other is not None:
+            twin = "relative_step" if given == "step_size" else "persistence_steps"
+            raise ValueError(f"give {given} or {twin}, not both")
+    if "step_size" not in params:
+        share = DROP_IN_RELATIVE_STEP if relative_step is None else relative_step
+        params["step_size"] = require_positive("relative_step", share) * width
+    if "persistence_length" not in params:
+        steps = DROP_IN_PERSISTENCE_STEPS if persistence_steps is None else persistence_steps
+        params["persistence_length"] = require_positive("persistence_steps", steps) * float(
+            params["step_size"]
+        )
+    return params
 
 
 def action_noise_for(model_or_env: Any, **kwargs: Any) -> PolyRLActionNoise:
