@@ -20,12 +20,12 @@ def test_demo_opens_with_coverage_then_returns_for_each_strategy(tmp_path, capsy
     assert set(states) == training | coverage and set(states.values()) == {"completed"}
     assert len(coverage) == len(STRATEGIES)
     md = (out / "report" / "report.md").read_text()
-    coverage = md.index("## polyrl/Maze2D-v0: state coverage of each strategy")
+    coverage = md.index("## polyrl/Room2D-v0: state coverage of each strategy")
     goal = md.index("episodes that reached the goal")
     returns = md.index("Final evaluation return")
     assert coverage < goal < returns
-    assert "(polyrl_Maze2D-v0_state_coverage_by_strategy.png)" in md[coverage:goal]
-    rows = (out / "report" / "polyrl_Maze2D-v0_state_coverage.csv").read_text().splitlines()
+    assert "(polyrl_Room2D-v0_state_coverage_by_strategy.png)" in md[coverage:goal]
+    rows = (out / "report" / "polyrl_Room2D-v0_state_coverage.csv").read_text().splitlines()
     assert rows[0] == "strategy,seed,steps,free_cells_visited,free_cells,area"
     assert {r.split(",")[0] for r in rows[1:]} == set(STRATEGIES)
     assert all(1 <= int(r.split(",")[3]) <= 20 for r in rows[1:])  # the room: 20 free cells

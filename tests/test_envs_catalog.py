@@ -27,7 +27,9 @@ def test_env_checker_passes(env_id):
     # The checker renders every mode a task declares; MuJoCo's "human" mode opens a window,
     # which a headless machine cannot, so the MuJoCo tasks are checked without rendering.
     # The maze declares only "rgb_array" and is checked with it.
-    check_env(env.unwrapped, skip_render_check=env_id != "polyrl/Maze2D-v0")
+    check_env(
+        env.unwrapped, skip_render_check=env_id not in ("polyrl/Maze2D-v0", "polyrl/Room2D-v0")
+    )
     env.close()
 
 

@@ -322,3 +322,22 @@ def test_render_without_a_render_mode_returns_none():
     env.reset(seed=0)
     with pytest.warns(UserWarning, match="without a render_mode"):
         assert env.render() is None
+
+
+def test_the_room_is_the_maze_in_an_open_room_with_short_episodes():
+    """polyrl/Room2D-v0: 20 free cells, start and goal in opposite corners, 200-step
+    episodes; heading up and right at full speed reaches the goal in 35 steps (from the
+    start's centre (1.5, 1.5) at 0.1 cells a step, y enters the top row 4 at step 25 and
+    x the goal column 5 at step 35)."""
+    env = gymnasium.make("polyrl/Room2D-v0")
+    room = env.unwrapped
+    assert int((~room.layout.walls).sum()) == 20
+    assert (room.layout.start, room.layout.goal) == ((1, 1), (5, 4))
+    assert env.spec.max_episode_steps == 200
+    env.reset(seed=0)
+    steps, terminated, truncated = 0, False, False
+    while not (terminated or truncated):
+        _, reward, terminated, truncated, _ = env.step(np.ones(2, dtype=np.float32))
+        steps += 1
+    assert terminated and reward == 1.0
+    assert 34 <= steps <= 36  # the start is spread by start_spread = 0.1 around its centre

@@ -1,8 +1,8 @@
 """A small comparison where exploration matters: PolyRL against Gaussian and pink noise in
 a sparse-reward room, end to end.
 
-The task is polyrl/Maze2D-v0 with an open room for its layout (5 x 4 free cells, the
-start in one corner and the goal in the farthest) and episodes of 200 steps. It pays 1
+The task is polyrl/Room2D-v0: the maze's point mass in an open room (5 x 4 free cells,
+the start in one corner and the goal in the farthest) with episodes of 200 steps. It pays 1
 only on entering the goal cell, so a learner learns nothing until its exploration gets
 there; the room is small enough that, within the demo's budget, some runs find the goal
 often enough for DDPG to learn to go there. The demo
@@ -25,30 +25,20 @@ import argparse
 
 from polyrl import atomic
 from polyrl.checks import require_int_at_least, require_output_dir
+from polyrl.envs.registration import ROOM_EPISODE_STEPS as EPISODE_STEPS
 from polyrl.experiments.grid import expand
 from polyrl.experiments.runner import Execution
 from polyrl.experiments.study import run_study
 from polyrl.experiments.sweep_file import load_sweep
 
-TASK = "polyrl/Maze2D-v0"
+TASK = "polyrl/Room2D-v0"  # envs.registration.ROOM_ID
 STRATEGIES = ("polyrl", "polyrl-2021", "gaussian", "pink")
-# An open room: the goal is 4 cells right and 3 up of the start, about 60 steps at full
-# speed, which a persistent walk covers and a walk that turns every step does not.
-ROOM = """\
-#######
-#....G#
-#.....#
-#.....#
-#S....#
-#######
-"""
-EPISODE_STEPS = 200
 # Pure exploration is cheap (numpy only): 2,000 steps (10 episodes) per seed take a
 # second, and are few enough that the strategies' coverage still differs.
 COVERAGE_STEPS = 2_000
 LOG_EVERY = 1_000  # the fast preset's; evaluations fall on its rows
 
-# The maze's observation is its 2-D position: small networks learn it, at several times
+# The room's observation is its 2-D position: small networks learn it, at several times
 # the speed of the fast preset's (256, 256).
 SWEEP = """\
 preset = "fast"
@@ -60,11 +50,6 @@ eval_every = {eval_every}
 eval_episodes = 5
 buffer_size = 100000
 exploration_buffer_size = 100000
-
-[base.env_kwargs]
-max_episode_steps = {episode_steps}
-layout = '''
-{layout}'''
 
 [base.agent]
 hidden_sizes = [64, 64]
@@ -108,14 +93,13 @@ def run(args: argparse.Namespace) -> int:
     names = ", ".join(f'"{s}"' for s in STRATEGIES)
     eval_every = max(LOG_EVERY, steps // 5 // LOG_EVERY * LOG_EVERY)  # 5 evaluations
     text = SWEEP.format(
-        task=TASK, steps=steps, eval_every=eval_every, seeds=seeds, strategies=names,
-        episode_steps=EPISODE_STEPS, layout=ROOM,
+        task=TASK, steps=steps, eval_every=eval_every, seeds=seeds, strategies=names
     )  # fmt: skip
     atomic.write_text(sweep_file, text)
     runs = expand(load_sweep(sweep_file))
     print(
-        f"polyrl demo: {len(STRATEGIES)} strategies in a sparse-reward room ({TASK}, an "
-        f"open layout, {EPISODE_STEPS}-step episodes): {seeds} seed(s) each of "
+        f"polyrl demo: {len(STRATEGIES)} strategies in a sparse-reward room ({TASK}, "
+        f"{EPISODE_STEPS}-step episodes): {seeds} seed(s) each of "
         f"{coverage_steps} steps alone, then {len(runs)} DDPG runs of {steps} steps",
         flush=True,
     )
@@ -126,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"{summary.failed} run(s) failed; see `polyrl status {study}`")
     page = StudyPage(
         f"polyrl demo: does the exploration strategy decide what DDPG learns where the "
-        f"reward is sparse? {TASK} with an open 5 x 4 room for its layout (start and goal "
+        f"reward is sparse? {TASK}, an open 5 x 4 room (start and goal "
         f"in opposite corners, reward 1 on entering the goal, {EPISODE_STEPS}-step "
         f"episodes), {seeds} seed(s) per strategy, {steps} env steps per training run; "
         "first where each strategy goes, then what DDPG learns.",

@@ -18,7 +18,7 @@ import gymnasium
 
 from polyrl.checks import unknown_name_message
 from polyrl.envs.quiet import make
-from polyrl.envs.registration import MAZE_ID, SPARSE_TASKS
+from polyrl.envs.registration import MAZE_ID, ROOM_ID, SPARSE_TASKS
 
 DENSE, SPARSE = "dense", "sparse"
 
@@ -77,8 +77,9 @@ class TaskInfo:
 
 
 def known_env_ids() -> list[str]:
-    """Every task polyrl knows: the gymnasium v5 tasks, the sparse variants, the maze."""
-    return [*_DENSE_TASKS, *SPARSE_TASKS, MAZE_ID]
+    """Every task polyrl knows: the gymnasium v5 tasks, the sparse variants, the maze and
+    the room."""
+    return [*_DENSE_TASKS, *SPARSE_TASKS, MAZE_ID, ROOM_ID]
 
 
 @functools.cache

@@ -1,4 +1,6 @@
-"""``polyrl/Maze2D-v0``: a point that moves through a walled 2-D maze, in plain numpy.
+"""``polyrl/Maze2D-v0``: a point that moves through a walled 2-D maze, in plain numpy
+(``polyrl/Room2D-v0``: the same in an open room, ``maze_layout.ROOM_LAYOUT``, with
+200-step episodes).
 
 The state is the point's position (x, y) in cell units; the action is its velocity, a
 vector in the box [-1, 1]², in cells per unit time, held for ``dt`` time units a step.

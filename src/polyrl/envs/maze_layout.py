@@ -38,6 +38,18 @@ DEFAULT_LAYOUT = """\
 #########
 """
 
+# An open room, 5 x 4 free cells: start and goal in opposite corners, 4 cells right and 3
+# up, about 60 steps at full speed, which a persistent walk covers and a walk that turns
+# every step does not (polyrl/Room2D-v0).
+ROOM_LAYOUT = """\
+#######
+#....G#
+#.....#
+#.....#
+#S....#
+#######
+"""
+
 
 @dataclass(frozen=True)
 class MazeLayout:

@@ -7,7 +7,7 @@ tasks), not from the observation, which for most tasks leaves the torso position
 - Hopper, Walker2d, HalfCheetah move in the x–z plane and have no y: the torso's
   (x, z), forward position and height above the ground, metres.
 - Reacher: the fingertip's (x, y), metres (the arm is fixed at the origin).
-- Maze2D: the point's (x, y), cells.
+- Maze2D and Room2D: the point's (x, y), cells.
 
 The sparse variants read as the task they are built on.
 """
@@ -59,7 +59,7 @@ def position_xy(env: gymnasium.Env) -> np.ndarray:
     raise ValueError(
         f"position_xy does not know {type(base).__name__}; it reads Swimmer, Reacher, Hopper, "
         "HalfCheetah, Walker2d, Humanoid and Ant (v5), their polyrl sparse variants and "
-        "polyrl/Maze2D-v0"
+        "polyrl/Maze2D-v0 (and Room2D-v0)"
     )
 
 

@@ -7,9 +7,16 @@ first ``gymnasium.make``. It runs on ``import polyrl``.
 
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium
 
+from polyrl.envs.maze_layout import ROOM_LAYOUT  # a string: numpy only, no env module
+
 MAZE_ID = "polyrl/Maze2D-v0"
+# The same point mass in an open room (maze_layout.ROOM_LAYOUT) with short episodes: a
+# sparse task that a learner can solve in minutes, the demo's.
+ROOM_ID = "polyrl/Room2D-v0"
 
 # Sparse id -> (entry point, the dense gymnasium task it is built on). Each takes the
 # episode length of the task it is built on.
@@ -22,6 +29,7 @@ SPARSE_TASKS: dict[str, tuple[str, str]] = {
 }
 
 MAZE_EPISODE_STEPS = 1000
+ROOM_EPISODE_STEPS = 200
 
 
 def register_envs() -> None:
@@ -31,10 +39,21 @@ def register_envs() -> None:
     it never warns about overriding an id.
     """
     _register_once(MAZE_ID, "polyrl.envs.maze:Maze2DEnv", MAZE_EPISODE_STEPS)
+    _register_once(
+        ROOM_ID, "polyrl.envs.maze:Maze2DEnv", ROOM_EPISODE_STEPS, {"layout": ROOM_LAYOUT}
+    )
     for env_id, (entry_point, base_id) in SPARSE_TASKS.items():
         _register_once(env_id, entry_point, gymnasium.spec(base_id).max_episode_steps)
 
 
-def _register_once(env_id: str, entry_point: str, max_episode_steps: int | None) -> None:
+def _register_once(
+    env_id: str,
+    entry_point: str,
+    max_episode_steps: int | None,
+    kwargs: dict[str, Any] | None = None,
+) -> None:
     if env_id not in gymnasium.registry:
-        gymnasium.register(id=env_id, entry_point=entry_point, max_episode_steps=max_episode_steps)
+        gymnasium.register(
+            id=env_id, entry_point=entry_point, max_episode_steps=max_episode_steps,
+            kwargs=kwargs or {},
+        )  # fmt: skip
