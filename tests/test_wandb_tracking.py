@@ -87,3 +87,62 @@ def test_a_tracking_option_without_track_is_refused(tmp_path, capsys):
     [line] = capsys.readouterr().err.strip().splitlines()
     assert line == "polyrl train: error: --track-project needs --track"
     assert not (tmp_path / "run").exists()
+
+
+def _wandb_run(tmp_path: Path, out: Path):
+    [wandb_file] = (tmp_path / "wandb").glob(f"offline-run-*-{run_id(out)}/run-*.wandb")
+    [run] = [r.run for r in _records(wandb_file) if r.WhichOneof("record_type") == "run"]
+    return run
+
+
+OFFLINE = {"WANDB_MODE": "offline", "WANDB_SILENT": "true"}
+
+
+def test_a_config_file_s_track_table_tracks_its_run_and_flags_override_it(tmp_path):
+    config = tmp_path / "run.toml"
+    config.write_text('[track]\nproject = "from-file"\ngroup = "g1"\ntags = ["a", "b"]\n')
+    out = tmp_path / "run"
+    done = subprocess.run(
+        [sys.executable, "-m", "polyrl", *RUN, "--config", str(config), "--track-group", "g2",
+         "--out", str(out)],
+        env={**os.environ, **OFFLINE, "WANDB_DIR": str(tmp_path)}, cwd=tmp_path,
+        capture_output=True, text=True, timeout=600, check=False,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    run = _wandb_run(tmp_path, out)
+    assert (run.project, run.run_group, list(run.tags)) == ("from-file", "g2", ["a", "b"])
+
+
+def test_a_sweep_file_s_track_table_tracks_every_run_grouped_by_the_sweep(tmp_path, sweep_file):
+    file = sweep_file('explorer = ["gaussian"]\nagent = ["ddpg"]\nseed = [0, 1]', steps=600,
+                      learning_starts=200)  # fmt: skip
+    file.write_text(file.read_text() + '\n[track]\nproject = "sweeps"\n')
+    out = tmp_path / "sweep"
+    done = subprocess.run(
+        [sys.executable, "-m", "polyrl", "sweep", str(file), "--out", str(out), "--workers", "1",
+         "--no-progress"],
+        env={**os.environ, **OFFLINE, "WANDB_DIR": str(tmp_path)}, cwd=tmp_path,
+        capture_output=True, text=True, timeout=600, check=False,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    for seed in (0, 1):
+        run = _wandb_run(tmp_path, out / "runs" / f"gaussian__ddpg__seed={seed}")
+        assert (run.project, run.run_group) == ("sweeps", "sweep")  # the file's name
+
+
+@pytest.mark.parametrize(
+    ("table", "message"),
+    [
+        ('project = "p"\nprojet = "q"', "unknown [track] key 'projet'; did you mean 'project'"),
+        ('tags = "a"', "[track] tags must be a list of strings"),
+        ('project = ""', "track project must be a non-empty string"),
+    ],
+)
+def test_a_bad_track_table_is_refused_before_anything_runs(table, message, tmp_path, capsys):
+    config = tmp_path / "run.toml"
+    config.write_text(f"[track]\n{table}\n")
+    assert main([*RUN, "--config", str(config), "--out", str(tmp_path / "run")]) == 2
+    [line] = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith(f"polyrl train: error: config file {str(config)!r}: ")
+    assert message in line, line
+    assert not (tmp_path / "run").exists()

@@ -26,6 +26,7 @@ from typing import Any
 from polyrl.checks import require_output_dir
 from polyrl.integrations.wandb_tracking import Tracking
 from polyrl.settings import DEFAULT_PRESET, get_preset, load_toml, resolve_config
+from polyrl.settings.config_file import load_track_table
 from polyrl.settings.keywords import split_keywords
 from polyrl.settings.merge import Sections
 
@@ -77,7 +78,8 @@ def train(
             with a ``polyrl.training.session.RunEvent``; returning False stops the run.
         track: log the run to Weights & Biases, everything its TensorBoard events hold
             (True: W&B's default project; a ``Tracking`` names project, entity, group and
-            tags); wandb's ``WANDB_MODE=offline`` needs no account.
+            tags; None: as ``config``'s ``[track]`` table says, else not); wandb's
+            ``WANDB_MODE=offline`` needs no account.
         **settings: any setting of ``polyrl train`` (``explorer``, ``agent``, ``steps``,
             ``seed``, ``env_kwargs`` (a dict of the task's keyword arguments), learner
             and strategy settings, ...).
@@ -88,9 +90,13 @@ def train(
     out = require_output_dir("out", out)
     file_values = load_toml(config) if config is not None else None
     given = split_keywords({"env": env, **settings})
+    tracking = _tracking(track)
+    table = load_track_table(config) if config is not None and track is None else None
+    if table is not None:  # the file's [track] table, where track= says nothing
+        tracking = Tracking.from_table(table, f"config file {str(config)!r}")
     return train_from_layers(
         preset, file_values, given, out=out, force=force, progress=progress, callback=callback,
-        track=_tracking(track),
+        track=tracking,
     )  # fmt: skip
 
 
@@ -156,10 +162,11 @@ def sweep(
     from polyrl.experiments.sweep_file import load_sweep
 
     file = Path(file)
-    runs = expand(load_sweep(file))
+    spec = load_sweep(file)
+    runs = expand(spec)
     where = require_output_dir("out", Path("sweeps") / file.stem if out is None else out)
     execution = Execution(backend, workers, threads, address, retry_failed, progress)
-    return run_grid(where, runs, file, execution)
+    return run_grid(where, runs, file, execution, track=spec.track)
 
 
 @dataclass(frozen=True)

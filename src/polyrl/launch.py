@@ -127,19 +127,24 @@ def resume_run(
 
 
 def run_sweep_point(
-    config: TrainConfig | ExploreConfig, out: str | Path, *, callback: Any = None
+    config: TrainConfig | ExploreConfig,
+    out: str | Path,
+    *,
+    callback: Any = None,
+    track: Tracking | None = None,
 ) -> Any:
     """A sweep's run, whose lock the caller holds: resumed where it began and its family
     resumes, else trained from the start (over whatever a failed start left); a
     pure-exploration run (a study's coverage run) is taken whole. ``callback`` reaches
-    the runs of families that resume (polyrl's own learners), which can stop cleanly."""
+    the runs of families that resume (polyrl's own learners), which can stop cleanly;
+    ``track`` tracks a training run in W&B."""
     if isinstance(config, ExploreConfig):
         return run_exploration(config, RunDirectory(out), force=True, progress=False)
     if FAMILIES[config.family].resume is None:
-        return start_run(config, out, force=True, progress=False)
+        return start_run(config, out, force=True, progress=False, track=track)
     if (Path(out) / CONFIG).exists():
-        return resume_run(out, progress=False, callback=callback)
-    return start_run(config, out, force=True, progress=False, callback=callback)
+        return resume_run(out, progress=False, callback=callback, track=track)
+    return start_run(config, out, force=True, progress=False, callback=callback, track=track)
 
 
 def _refuse_nested(path: Path) -> None:

@@ -110,6 +110,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _train(args: argparse.Namespace) -> int:
     from polyrl.api import resume, train_from_layers
+    from polyrl.settings.config_file import load_track_table
 
     values = _given_settings(args)
     if args.resume is not None:
@@ -118,15 +119,17 @@ def _train(args: argparse.Namespace) -> int:
                 "--resume takes the run's own settings from its config.json; drop "
                 f"{', '.join(_given_flags(args)) or 'the other options'}"
             )
-        result = resume(args.resume, progress=args.progress, track=_tracking(args))
+        result = resume(args.resume, progress=args.progress, track=_tracking(args, None))
     else:
         if args.out is None:
             raise ValueError("--out DIR is required (or --resume DIR to continue a run)")
         out = require_output_dir("--out", args.out)
         file_values = load_toml(args.config) if args.config is not None else None
+        table = load_track_table(args.config) if args.config is not None else None
+        where = f"config file {str(args.config)!r}"
         result = train_from_layers(
             args.preset, file_values, values, out=out, force=args.force,
-            progress=args.progress, track=_tracking(args),
+            progress=args.progress, track=_tracking(args, table, where),
         )  # fmt: skip
     summary = f"{result.path}: {result.env_step} env steps"
     if result.last_eval is not None:
@@ -158,18 +161,24 @@ def _add_tracking(p: argparse.ArgumentParser) -> None:
     group.add_argument("--track-tags", metavar="TAG,TAG", help="W&B tags, comma-separated")
 
 
-def _tracking(args: argparse.Namespace) -> Any:
-    """The run's ``Tracking``, None where --track is not given (refusing --track-* then)."""
+def _tracking(args: argparse.Namespace, table: Any, where: str = "") -> Any:
+    """The run's ``Tracking``: the config file's ``[track]`` table (``table``, read from
+    ``where``) with the --track-* flags over it; None where neither --track nor a table
+    asks for it (refusing --track-* then)."""
     from polyrl.integrations.wandb_tracking import Tracking
 
     given = {k: getattr(args, f"track_{k}") for k in _TRACK_OPTIONS}
-    if not args.track:
+    if not args.track and table is None:
         named = [f"--track-{k}" for k, v in given.items() if v is not None]
         if named:
             raise ValueError(f"{', '.join(named)} {'needs' if len(named) == 1 else 'need'} --track")
         return None
+    base = Tracking() if table is None else Tracking.from_table(table, where)
     tags = given.pop("tags")
-    return Tracking(**given, tags=tuple(t.strip() for t in tags.split(",")) if tags else ())
+    flags = {k: v for k, v in given.items() if v is not None}
+    if tags:
+        flags["tags"] = tuple(t.strip() for t in tags.split(","))
+    return dataclasses.replace(base, **flags)
 
 
 # --- building the options from the configs --------------------------------------------------

@@ -15,6 +15,7 @@ from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from tqdm import tqdm
 
@@ -62,9 +63,17 @@ class Execution:
         require_int_at_least("threads", self.threads, 1)
 
 
-def run_grid(out: Path, runs: list[RunPoint], source: Path, execution: Execution) -> SweepSummary:
+def run_grid(
+    out: Path,
+    runs: list[RunPoint],
+    source: Path,
+    execution: Execution,
+    *,
+    track: dict[str, Any] | None = None,
+) -> SweepSummary:
     """Run ``runs`` (expanded from the sweep or suite file ``source``) in the sweep
-    directory ``out`` as ``execution`` says, skipping what is done."""
+    directory ``out`` as ``execution`` says, skipping what is done; ``track`` (a sweep
+    file's ``[track]`` table) tracks every run in W&B."""
     store = SweepStore(out)
     backend = make_backend(
         execution.backend, store.path, workers=execution.workers, address=execution.address,
@@ -72,7 +81,7 @@ def run_grid(out: Path, runs: list[RunPoint], source: Path, execution: Execution
     )  # fmt: skip
     return run_sweep(
         store, runs, source, backend, retry_failed=execution.retry_failed,
-        progress=execution.progress,
+        progress=execution.progress, track=track,
     )  # fmt: skip
 
 
@@ -95,9 +104,10 @@ def run_sweep(
     *,
     retry_failed: bool = False,
     progress: bool = True,
+    track: dict[str, Any] | None = None,
 ) -> SweepSummary:
     """Run every run of the sweep that is not done yet and wait for them."""
-    store.record(runs, sweep_file)
+    store.record(runs, sweep_file, track=track)
     todo, skipped = runs_to_do(store, retry_failed)
     bar = tqdm(total=len(runs), desc="sweep", unit="run", disable=not progress, smoothing=0)
     try:

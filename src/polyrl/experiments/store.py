@@ -62,8 +62,12 @@ class SweepStore:
         except (OSError, ValueError) as err:
             raise ValueError(f"{self.path / MANIFEST} cannot be read: {err}") from None
 
-    def record(self, runs: list[RunPoint], sweep_file: Path) -> None:
-        """Add ``runs`` to the manifest; a name already there must have the same config."""
+    def record(
+        self, runs: list[RunPoint], sweep_file: Path, track: dict[str, Any] | None = None
+    ) -> None:
+        """Add ``runs`` to the manifest; a name already there must have the same config.
+        ``track`` (a sweep file's ``[track]`` table, its group defaulting to the file's
+        name) is kept for the workers, which track every run with it."""
         manifest = self.manifest()
         entries = manifest.setdefault("runs", {})
         for run in runs:
@@ -78,7 +82,20 @@ class SweepStore:
                 )
             entries[run.name] = entry
         manifest["sweep_file"] = str(sweep_file)
+        if track is not None:
+            manifest["track"] = {"group": Path(sweep_file).stem, **track}
+        else:
+            manifest.pop("track", None)
         atomic.write_json(self.path / MANIFEST, manifest)
+
+    def tracking(self) -> Any:
+        """The ``Tracking`` of the sweep's runs, None where its file has no [track]."""
+        table = self.manifest().get("track")
+        if table is None:
+            return None
+        from polyrl.integrations.wandb_tracking import Tracking
+
+        return Tracking.from_table(table, str(self.path / MANIFEST))
 
     def names(self) -> list[str]:
         return list(self.manifest().get("runs", {}))

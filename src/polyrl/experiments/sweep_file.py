@@ -20,6 +20,9 @@
     "env_kwargs.threshold" = [0.5, 1.0]   # a keyword argument of the task
     eval_every = [5000]                   # any loop setting
 
+    [track]                               # optional: every run in W&B (polyrl[track]),
+    project = "polyrl"                    # grouped under the file's name unless given
+
 An axis is a loop setting (``env``, ``explorer``, ``agent``, ``seed``, ``steps``, ...) or a
 dotted ``agent.FIELD`` / ``explorer.PARAM`` / ``env_kwargs.KEY``; the task's keyword
 arguments shared by every run sit in a ``[base.env_kwargs]`` table. Strategy parameters
@@ -34,11 +37,12 @@ from pathlib import Path
 from typing import Any
 
 from polyrl.checks import unknown_name_message
+from polyrl.integrations.wandb_tracking import Tracking
 from polyrl.settings import DEFAULT_PRESET, LOOP_FIELDS, PRESETS, split_sections
 from polyrl.settings.schema import all_agent_fields, all_explorer_params
 from polyrl.settings.toml_file import read_toml
 
-TOP_KEYS = ("preset", "base", "grid")
+TOP_KEYS = ("preset", "base", "grid", "track")
 
 
 @dataclass(frozen=True)
@@ -49,6 +53,7 @@ class SweepSpec:
     preset: str
     base: dict[str, dict[str, Any]]  # sections loop / agent / explorer
     axes: dict[str, list[Any]] = field(default_factory=dict)  # axis name -> values
+    track: dict[str, Any] | None = None  # the [track] table: W&B tracking of every run
 
 
 def load_sweep(path: str | Path) -> SweepSpec:
@@ -76,7 +81,10 @@ def parse_sweep(data: dict[str, Any], path: Path, where: str) -> SweepSpec:
     axes = {name: _axis_values(name, values, where) for name, values in grid.items()}
     for name in axes:
         check_axis_name(name, where)
-    return SweepSpec(path=path, preset=preset, base=base, axes=axes)
+    track = data.get("track")
+    if track is not None:
+        Tracking.from_table(track, where)  # checked here, before anything runs
+    return SweepSpec(path=path, preset=preset, base=base, axes=axes, track=track)
 
 
 def valid_axis_names() -> list[str]:

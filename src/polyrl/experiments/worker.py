@@ -66,7 +66,9 @@ def run_one(sweep_dir: str, name: str) -> int:
         # Imported here: the training stack (JAX) loads only in the process that trains.
         from polyrl.launch import run_sweep_point
 
-        run_sweep_point(store.config(name), path, callback=_stop_when_asked(run_dir))
+        run_sweep_point(
+            store.config(name), path, callback=_stop_when_asked(run_dir), track=store.tracking()
+        )
         return EXIT_COMPLETED
     except KeyboardInterrupt:  # the run wrote its status (polyrl.training.interruption)
         return EXIT_INTERRUPTED

@@ -8,6 +8,10 @@ disagree and polyrl logs each number once. The W&B run's config is the run's res
 config; its id is derived from the run directory's absolute path, so ``--resume`` of a
 tracked run continues the same W&B run.
 
+A config file's ``[track]`` table (project, entity, group, tags) tracks its run as
+``--track`` does, and a sweep file's tracks every run of the sweep, grouped under the
+sweep file's name unless it names a group.
+
 wandb's own environment variables apply: ``WANDB_MODE=offline`` writes the run under
 ``WANDB_DIR`` (default ``./wandb``) for a later ``wandb sync``, with no account or
 network. wandb is an optional dependency (``pip install "polyrl[track]"``), imported only
@@ -22,6 +26,11 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from polyrl.checks import unknown_name_message
+
+# The keys of a [track] table: Tracking's fields.
+TRACK_KEYS = ("project", "entity", "group", "tags")
 
 
 @dataclass(frozen=True)
@@ -50,6 +59,26 @@ class Tracking:
         if isinstance(tags, str) or not all(isinstance(t, str) and t.strip() for t in tags):
             raise ValueError(f"track tags must be a list of non-empty strings, got {tags!r}")
         object.__setattr__(self, "tags", tuple(tags))
+
+    @classmethod
+    def from_table(cls, table: Any, where: str) -> Tracking:
+        """The ``[track]`` table of a config or sweep file (project, entity, group, tags),
+        each key checked; ``where`` names the file in errors (ValueError)."""
+        if not isinstance(table, dict):
+            raise ValueError(f"{where}: [track] must be a table, got {table!r}")
+        for key in table:
+            if key not in TRACK_KEYS:
+                raise ValueError(
+                    f"{where}: " + unknown_name_message("[track] key", key, TRACK_KEYS)
+                )
+        values = dict(table)
+        tags = values.pop("tags", ())
+        if not isinstance(tags, list | tuple):
+            raise ValueError(f"{where}: [track] tags must be a list of strings, got {tags!r}")
+        try:
+            return cls(**values, tags=tuple(tags))
+        except ValueError as err:
+            raise ValueError(f"{where}: {err}") from None
 
 
 def run_id(run_dir: str | Path) -> str:

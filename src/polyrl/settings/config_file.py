@@ -11,6 +11,8 @@ malformed TOML and unknown keys with the closest valid names.
     persistence_length = 0.04
     [explorer.gaussian]     # values for that strategy alone, should the run use it
     sigma = 0.4
+    [track]                 # log the run to W&B, as --track does
+    project = "polyrl"
 """
 
 from __future__ import annotations
@@ -25,15 +27,25 @@ from polyrl.settings.schema import all_agent_fields, all_explorer_params, explor
 from polyrl.settings.toml_file import read_toml
 
 Sections = dict[str, dict[str, Any]]
+TRACK_TABLE = "track"  # W&B tracking of the run (integrations.wandb_tracking), not a setting
 
 
 def load_toml(path: str | Path) -> Sections:
     """Read a config file into the three sections, refusing malformed TOML and unknown keys.
 
     Loop settings are top-level keys; ``[agent]`` and ``[explorer]`` hold the others, and
-    their ``name`` key chooses the learner and the strategy.
+    their ``name`` key chooses the learner and the strategy. A ``[track]`` table is not a
+    setting of the run but where it is tracked: ``load_track_table`` reads it.
     """
-    return split_sections(read_toml(path, "config file"), f"config file {str(path)!r}")
+    data = read_toml(path, "config file")
+    data.pop(TRACK_TABLE, None)
+    return split_sections(data, f"config file {str(path)!r}")
+
+
+def load_track_table(path: str | Path) -> Any:
+    """The config file's ``[track]`` table as written (checked by
+    ``polyrl.integrations.wandb_tracking.Tracking.from_table``), None where it has none."""
+    return read_toml(path, "config file").get(TRACK_TABLE)
 
 
 def split_sections(data: dict[str, Any], where: str) -> Sections:
