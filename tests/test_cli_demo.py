@@ -41,3 +41,23 @@ def test_demo_refuses_bad_budgets_and_writes_nothing(tmp_path, capsys):
     assert main(["demo", "--coverage-steps", "5", "--out", str(out)]) == 2
     assert "--coverage-steps must be an integer >= 100" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_the_demo_says_what_it_runs_before_loading_any_heavy_library(tmp_path):
+    """Its first line comes before matplotlib, MuJoCo, JAX or torch is imported (each
+    takes a fraction of a second to seconds), so the demo answers at once; -X importtime
+    writes each import as it completes, in order with the unbuffered output."""
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, "-u", "-X", "importtime", "-m", "polyrl", "demo", "--seeds", "1",
+         "--steps", "1000", "--coverage-steps", "100", "--out", str(tmp_path / "demo")],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=600, check=False,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stdout[-2000:]
+    lines = done.stdout.splitlines()
+    first = next(i for i, line in enumerate(lines) if line.startswith("polyrl demo: "))
+    imported = {line.rsplit("|", 1)[1].strip() for line in lines[:first] if "|" in line}
+    assert not imported & {"matplotlib", "mujoco", "jax", "torch"}, sorted(imported)
+    assert "report: " in done.stdout

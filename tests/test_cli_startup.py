@@ -53,7 +53,7 @@ def _run(args: list[str], cwd: Path) -> tuple[int, set[str], str]:
         ["--help"],
         ["train", "--help"],
         *([name, "--help"] for name in ("demo", "chain", "evaluate", "explore", "sweep")),
-        *([name, "--help"] for name in ("envs", "status", "report", "benchmark")),
+        *([name, "--help"] for name in ("envs", "status", "report", "benchmark", "tune")),
     ],
     ids=" ".join,
 )

@@ -79,11 +79,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    # Imported here, not at the top: `polyrl --help` builds every command's options and
-    # must not wait for matplotlib or the training stack.
-    from polyrl.reporting.build import build_report
-    from polyrl.reporting.study_page import StudyPage
-
     seeds = require_int_at_least("--seeds", args.seeds, 1)
     steps = require_int_at_least("--steps", args.steps, 1000)
     coverage_steps = require_int_at_least("--coverage-steps", args.coverage_steps, 100)
@@ -108,6 +103,11 @@ def run(args: argparse.Namespace) -> int:
     summary = run_study(runs, (coverage_steps, seeds), sweep_file, study, execution)
     if summary.failed:
         print(f"{summary.failed} run(s) failed; see `polyrl status {study}`")
+    # Imported here, after the first line and the study: `polyrl --help` and the demo's
+    # first output must not wait for matplotlib.
+    from polyrl.reporting.build import build_report
+    from polyrl.reporting.study_page import StudyPage
+
     page = StudyPage(
         f"polyrl demo: does the exploration strategy decide what DDPG learns where the "
         f"reward is sparse? {TASK}, an open 5 x 4 room (start and goal "
