@@ -230,3 +230,16 @@ def test_unknown_backend_and_unreachable_ray_address_are_refused(tmp_path, capsy
 def test_status_refuses_a_directory_that_is_not_a_sweep(tmp_path, capsys):
     assert main(["status", str(tmp_path)]) == 2
     assert "not a sweep directory" in capsys.readouterr().err
+
+
+def test_a_sweep_reads_how_far_a_running_run_trained_from_its_last_metrics_row(tmp_path, tiny_run):
+    """The sweep's progress bar moves within a run: it reads the env step of the run's
+    last metrics row from the file's end (the status moves only at checkpoints)."""
+    from polyrl.training.run_dir import RunDirectory
+
+    tiny_run(tmp_path / "run", steps=700, log_every=100)
+    run = RunDirectory(tmp_path / "run")
+    assert run.logged_step() == 700 == int(run.read_metrics()[-1]["env_step"])
+    (tmp_path / "run" / "metrics.csv").write_text("env_step,phase\n")  # a header alone
+    assert run.logged_step() is None
+    assert RunDirectory(tmp_path / "none").logged_step() is None

@@ -139,15 +139,16 @@ def _wait_for(
     store: SweepStore, pending: set[cf.Future], bar: tqdm, budgets: dict[str, int]
 ) -> None:
     """Wait for the runs of ``pending``, drawing the sweep's progress as it changes: the
-    runs done, and the share of its budget each running run has trained (its status's
-    env step, published at every metrics row), so that the bar moves within long runs.
-    Each poll reads the runs' status files alone (the manifest's names are read once)."""
+    runs done, and the share of its budget each running run has trained (its last
+    metrics row), so that the bar moves within long runs. Each poll reads the runs'
+    status files and the end of the running ones' metrics.csv (the manifest's names are
+    read once)."""
     shown, names = None, store.names()
     while True:
         states = store.states(names)
         counts = Counter(s.state for s in states)
         partial = sum(
-            min(1.0, (s.env_step or 0) / budgets[s.name])
+            min(1.0, (s.logged_step or 0) / budgets[s.name])
             for s in states
             if s.state == "running" and budgets.get(s.name)
         )

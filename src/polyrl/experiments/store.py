@@ -37,9 +37,10 @@ RUN_STATES = ("pending", "running", "interrupted", "completed", "failed")
 class RunState:
     name: str
     state: str
-    env_step: int | None
+    env_step: int | None  # the status's: the last checkpoint of a running run
     last_eval: float | None
     error: str | None
+    logged_step: int | None = None  # a running run's last metrics row: how far it trained
 
 
 class SweepStore:
@@ -139,8 +140,10 @@ class SweepStore:
             name=name,
             state=kind,
             env_step=status.get("env_step"),
-            last_eval=status.get("last_eval"),  # published by the run: no metrics read
+            last_eval=status.get("last_eval"),  # published by the run
             error=status.get("error"),
+            # The end of its metrics.csv: the status moves at checkpoints only.
+            logged_step=run_dir.logged_step() if kind == "running" else None,
         )
 
     def states(self, names: list[str] | None = None) -> list[RunState]:

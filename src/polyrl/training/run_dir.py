@@ -270,6 +270,19 @@ class RunDirectory:
         except csv.Error as err:  # a NUL byte, a field over csv's size limit
             raise ValueError(f"{self.file(METRICS)} is not a CSV file: {err}") from None
 
+    def logged_step(self) -> int | None:
+        """The env step of metrics.csv's last row, read from the file's end alone (a
+        sweep's progress polls it), or None where there is no row or it cannot be read."""
+        try:
+            with open(self.file(METRICS), "rb") as f:
+                size = f.seek(0, io.SEEK_END)
+                f.seek(max(0, size - 4096))
+                last = f.read().rstrip(b"\n").rsplit(b"\n", 1)[-1]
+            step = last.split(b",", 1)[0]
+            return int(step) if step.isdigit() else None
+        except (OSError, ValueError):
+            return None
+
     def keep_metrics(self, n_rows: int) -> None:
         """Resume: keep the first ``n_rows`` rows (those a checkpoint accounts for)."""
         rows = self.read_metrics()

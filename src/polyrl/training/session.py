@@ -311,10 +311,6 @@ class TrainingSession:
             }
         )
         run.rows += 1
-        # Published at every row, not only at checkpoints: a sweep's progress reads it.
-        self.run_dir.write_status(
-            "running", env_step=run.env_step, last_eval=run.last_eval, **self.accounting()
-        )
         postfix = {"sps": f"{self.sps:.0f}"}
         if run.last_eval is not None:
             postfix["eval"] = f"{run.last_eval:.1f}"
