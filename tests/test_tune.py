@@ -239,3 +239,26 @@ def test_without_optuna_the_tune_is_refused_saying_how_to_install_it(tmp_path, m
     with pytest.raises(ValueError, match=r'tuning needs Optuna.*pip install "polyrl\[tune\]"'):
         polyrl.tune(file, out=tmp_path / "out", workers=1, progress=False)
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_a_tune_s_trials_run_on_a_real_local_ray_instance(tmp_path):
+    """The trials are runs of the sweep store, so they run on Ray as on the local pool."""
+    text = (
+        TUNE.replace("trials = 4", "trials = 2")
+        .replace('pruner = "median"\n', "")
+        .replace("startup_trials = 1", 'startup_trials = 1\npruner = "none"')
+        .replace("steps = 1200", "steps = 600")
+    )
+    text = text[: text.index('[[part]]\nname = "ou"')]  # the Gaussian part alone
+    file = _write(tmp_path, text)
+    out = tmp_path / "ray"
+    done = subprocess.run(
+        [sys.executable, "-m", "polyrl", "tune", str(file), "--out", str(out), "--backend", "ray",
+         "--no-progress"],
+        capture_output=True, text=True, timeout=600, check=False,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    trials = _trials(out)
+    assert [(t["part"], t["state"]) for t in trials] == [("gaussian", "complete")] * 2
+    assert "sigma" in tomllib.loads((out / "chosen.toml").read_text())["explorer"]["gaussian"]
