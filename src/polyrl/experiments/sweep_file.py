@@ -65,16 +65,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
 def parse_sweep(data: dict[str, Any], path: Path, where: str) -> SweepSpec:
     """Check a sweep's parsed TOML ``data`` (read from ``path``); ``where`` names it in
     every error, which is a ValueError."""
-    for key in data:
-        if key not in TOP_KEYS:
-            raise ValueError(f"{where}: " + unknown_name_message("top-level key", key, TOP_KEYS))
-    preset = data.get("preset", DEFAULT_PRESET)
-    if preset not in PRESETS:
-        raise ValueError(f"{where}: " + unknown_name_message("preset", str(preset), PRESETS))
-    base = data.get("base", {})
-    if not isinstance(base, dict):
-        raise ValueError(f"{where}: [base] must be a table, got {base!r}")
-    base = split_sections(base, f"{where} [base]")
+    preset, base = parse_preset_and_base(data, TOP_KEYS, where)
     grid = data.get("grid")
     if not isinstance(grid, dict) or not grid:
         raise ValueError(f"{where}: the [grid] table is missing or empty; give at least one axis")
@@ -85,6 +76,23 @@ def parse_sweep(data: dict[str, Any], path: Path, where: str) -> SweepSpec:
     if track is not None:
         Tracking.from_table(track, where)  # checked here, before anything runs
     return SweepSpec(path=path, preset=preset, base=base, axes=axes, track=track)
+
+
+def parse_preset_and_base(
+    data: dict[str, Any], top_keys: tuple[str, ...], where: str
+) -> tuple[str, dict[str, dict[str, Any]]]:
+    """A grid file's top-level keys checked against ``top_keys``, and its preset and
+    [base] sections (loop / agent / explorer): what sweep and tune files share."""
+    for key in data:
+        if key not in top_keys:
+            raise ValueError(f"{where}: " + unknown_name_message("top-level key", key, top_keys))
+    preset = data.get("preset", DEFAULT_PRESET)
+    if preset not in PRESETS:
+        raise ValueError(f"{where}: " + unknown_name_message("preset", str(preset), PRESETS))
+    base = data.get("base", {})
+    if not isinstance(base, dict):
+        raise ValueError(f"{where}: [base] must be a table, got {base!r}")
+    return preset, split_sections(base, f"{where} [base]")
 
 
 def valid_axis_names() -> list[str]:

@@ -40,8 +40,7 @@ from typing import Any
 
 from polyrl.checks import unknown_name_message
 from polyrl.experiments.grid import RunPoint, expand
-from polyrl.experiments.sweep_file import SweepSpec, check_axis_name
-from polyrl.settings import DEFAULT_PRESET, PRESETS, split_sections
+from polyrl.experiments.sweep_file import SweepSpec, check_axis_name, parse_preset_and_base
 from polyrl.settings.toml_file import read_toml
 from polyrl.training.idle import idle_reasons
 
@@ -128,16 +127,7 @@ def load_tune(path: str | Path) -> TuneSpec:
 def parse_tune(data: dict[str, Any], path: Path) -> TuneSpec:
     """Check a tune file's parsed TOML ``data``; errors name the file and the key."""
     where = f"tune file {str(path)!r}"
-    for key in data:
-        if key not in TOP_KEYS:
-            raise ValueError(f"{where}: " + unknown_name_message("top-level key", key, TOP_KEYS))
-    preset = data.get("preset", DEFAULT_PRESET)
-    if preset not in PRESETS:
-        raise ValueError(f"{where}: " + unknown_name_message("preset", str(preset), PRESETS))
-    base = data.get("base", {})
-    if not isinstance(base, dict):
-        raise ValueError(f"{where}: [base] must be a table, got {base!r}")
-    base = split_sections(base, f"{where} [base]")
+    preset, base = parse_preset_and_base(data, TOP_KEYS, where)
     for key in ("explorer", "agent", "seed"):
         if key in base["loop"]:
             raise ValueError(f"{where}: [base] sets {key!r}, which each part or trial sets")
