@@ -1,4 +1,5 @@
-"""Shared fixtures: tiny runs, a run's metrics rows, strict JSON and small sweep files.
+"""Shared fixtures: tiny runs, a run's metrics rows, strict JSON, small sweep files and
+polyrl run where an optional package is missing.
 
 Each fixture gives a function, built only from polyrl's public seams (``polyrl.train``,
 ``polyrl.training.RunDirectory``), so that a test reads as what it checks. Those that
@@ -8,6 +9,9 @@ need no folder of their own are session-scoped and so serve module-scoped fixtur
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -128,3 +132,40 @@ def sweep_file(tmp_path: Path) -> Callable[..., Path]:
         return path
 
     return write
+
+
+# Runs polyrl's command line with the module sys.argv[1] unimportable, as where its
+# package is not installed; the command's arguments follow it.
+_WITHOUT_MODULE = """
+import sys
+from importlib.abc import MetaPathFinder
+
+hidden = sys.argv.pop(1)
+
+class Hide(MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name == hidden or name.startswith(hidden + "."):
+            raise ImportError(f"No module named {name!r}")
+        return None
+
+sys.meta_path.insert(0, Hide())
+from polyrl.cli.main import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@pytest.fixture(scope="session")
+def polyrl_without() -> Callable[..., subprocess.CompletedProcess]:
+    """``polyrl_without(module, *argv)``: ``polyrl *argv`` in a fresh process where
+    ``module`` (e.g. ``imageio_ffmpeg``) cannot be imported; its CompletedProcess, with
+    stdout and stderr as text. The process imports this checkout's polyrl."""
+    src = str(Path(polyrl.__file__).resolve().parents[1])
+
+    def run(module: str, *argv: str) -> subprocess.CompletedProcess:
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join([src, os.environ.get("PYTHONPATH", "")])}
+        return subprocess.run(
+            [sys.executable, "-c", _WITHOUT_MODULE, module, *argv],
+            capture_output=True, text=True, env=env, timeout=300, check=False,
+        )  # fmt: skip
+
+    return run

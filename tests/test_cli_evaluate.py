@@ -14,7 +14,6 @@ import imageio_ffmpeg
 import jax
 import numpy as np
 import pytest
-from moviepy import VideoFileClip
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 
@@ -117,21 +116,18 @@ def test_a_policy_file_is_evaluated_and_its_result_written_beside_it(pendulum_ru
 
 
 def frames(video: Path) -> tuple[int, tuple[int, int]]:
-    """The frames an mp4 holds, counted by decoding it, and its (width, height)."""
-    clip = VideoFileClip(str(video))
-    try:
-        size = tuple(clip.size)
-    finally:
-        clip.close()
-    return imageio_ffmpeg.count_frames_and_secs(str(video))[0], size
+    """The frames an mp4 holds, each decoded, and its (width, height)."""
+    reader = imageio_ffmpeg.read_frames(str(video))
+    size = tuple(next(reader)["size"])  # the stream's metadata, then its frames
+    width, height = size
+    decoded = [np.frombuffer(f, np.uint8).reshape(height, width, 3) for f in reader]
+    return len(decoded), size
 
 
 def films_the_episode(video: Path, steps: int, size: tuple[int, int]) -> bool:
-    """Whether ``video`` shows an episode of ``steps`` steps at ``size``: RecordVideo takes
-    a frame at the reset and one per step, and moviepy's writer may drop the last one
-    (it rounds the clip's duration)."""
-    n_frames, video_size = frames(video)
-    return video_size == size and steps <= n_frames <= steps + 1
+    """Whether ``video`` shows an episode of ``steps`` steps at ``size``: a frame at the
+    reset and one after each step."""
+    return frames(video) == (steps + 1, size)
 
 
 def test_video_films_each_maze_episode(tmp_path, monkeypatch):
@@ -150,7 +146,47 @@ def test_video_films_each_maze_episode(tmp_path, monkeypatch):
     height, width, _ = env.render().shape
     for video in sorted(videos.iterdir()):
         assert films_the_episode(video, 25, (width, height))
-    assert read_evaluation(run)["video"] == str(videos)
+    assert read_evaluation(run)["video"] == {
+        "dir": str(videos),
+        "files": ["policy-final-episode-0.mp4", "policy-final-episode-1.mp4"],
+        "policy": str(run / "policy-final.json"),
+        "seed": 0,
+        "episodes": 2,
+        "max_steps": 25,
+    }
+
+
+def test_an_evaluation_without_video_keeps_the_last_filmed_ones_entry(tmp_path, capsys):
+    run = make_run(tmp_path / "maze", "polyrl/Maze2D-v0")
+    videos = tmp_path / "videos"
+    argv = ["evaluate", str(run), "--episodes", "1", "--max-steps", "5", "--no-progress"]
+    assert main([*argv, "--video", str(videos)]) == 0
+    filmed = read_evaluation(run)
+    # Another policy and seed, no video: the file describes this evaluation, and still
+    # the videos of the one before, with the policy and seed they show.
+    assert main([*argv, "--policy", "best", "--seed", "3"]) == 0
+    later = read_evaluation(run)
+    assert later["policy"].endswith("policy-best.json") and later["seed"] == 3
+    assert later["video"] == filmed["video"]
+    assert filmed["video"]["policy"].endswith("policy-final.json")
+    assert filmed["video"]["seed"] == 0 and filmed["video"]["files"] == [
+        "policy-final-episode-0.mp4"
+    ]
+    # A file polyrl did not write is replaced, and none of it is kept.
+    (run / EVALUATION_FILE).write_text('["not", "an evaluation"]')
+    assert main(argv) == 0
+    assert read_evaluation(run)["video"] is None
+    capsys.readouterr()
+
+
+def test_progress_counts_the_frames_on_stderr(tmp_path, capsys):
+    run = make_run(tmp_path / "maze", "polyrl/Maze2D-v0", best=False)
+    argv = ["evaluate", str(run), "--episodes", "2", "--max-steps", "5"]
+    assert main([*argv, "--video", str(tmp_path / "videos")]) == 0
+    err = capsys.readouterr().err
+    assert "polyrl/Maze2D-v0 episode 2/2" in err and "10/10" in err and "frame/s" in err
+    assert main([*argv, "--no-progress"]) == 0
+    assert capsys.readouterr().err == ""
 
 
 def test_video_renders_a_mujoco_task_offscreen(tmp_path):
@@ -301,48 +337,13 @@ def test_a_missing_best_policy_is_refused_naming_what_there_is(tmp_path, capsys)
     assert not (run / EVALUATION_FILE).exists()
 
 
-# Runs polyrl evaluate --video where moviepy cannot be imported, as where it is not installed.
-_WITHOUT_MOVIEPY = """
-import sys
-from importlib.abc import MetaPathFinder
-
-class NoMoviepy(MetaPathFinder):
-    def find_spec(self, name, path=None, target=None):
-        if name == "moviepy" or name.startswith("moviepy."):
-            raise ImportError(f"No module named {name!r}")
-        return None
-
-sys.meta_path.insert(0, NoMoviepy())
-from polyrl.cli.main import main
-sys.exit(main(sys.argv[1:]))
-"""
-
-
-def test_video_without_moviepy_names_the_extra_and_writes_nothing(pendulum_run):
+def test_video_without_the_encoder_names_the_extra_and_writes_nothing(pendulum_run, polyrl_without):
     videos = pendulum_run.parent / "videos"
-    env = {
-        **os.environ,
-        "PYTHONPATH": os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH", "")]),
-    }
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-c",
-            _WITHOUT_MOVIEPY,
-            "evaluate",
-            str(pendulum_run),
-            "--video",
-            str(videos),
-        ],
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=300,
-    )
+    done = polyrl_without("imageio_ffmpeg", "evaluate", str(pendulum_run), "--video", str(videos))
     assert done.returncode == 2
     error = done.stderr.strip().splitlines()[-1]
     assert error == (
-        "polyrl evaluate: error: recording video needs moviepy, which is not installed: "
-        'pip install "polyrl[video]"'
+        "polyrl evaluate: error: recording video needs imageio-ffmpeg, which is not "
+        'installed: pip install "polyrl[video]"'
     )
     assert not videos.exists() and not (pendulum_run / EVALUATION_FILE).exists()

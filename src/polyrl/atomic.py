@@ -12,11 +12,13 @@ floats, numpy's included, are written as ``null``.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import math
 import os
 import secrets
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -44,21 +46,36 @@ def write_bytes(path: str | os.PathLike, data: bytes) -> None:
     Raises:
         WriteError: when the folder cannot be made or the file cannot be written.
     """
+    with replacing(path) as tmp, open(tmp, "wb") as f:
+        f.write(data)
+
+
+@contextlib.contextmanager
+def replacing(path: str | os.PathLike) -> Iterator[Path]:
+    """A new, empty temporary file beside ``path`` (``.NAME.<16 hex>.tmp``) for the block
+    to fill, by name: for a writer that opens the file itself, such as ffmpeg. Once the
+    block ends, the file is synced and renamed onto ``path``; where the block raises, it
+    is removed and ``path`` is left as it was.
+
+    Raises:
+        WriteError: when the folder cannot be made or the file cannot be written (an
+            OSError of the block's included).
+    """
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = _create_temp_file(path)
+        os.close(fd)
     except OSError as err:
         raise WriteError(path, err) from err
     try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
+        yield tmp
+        with open(tmp, "rb") as f:  # fsync syncs the file, whichever descriptor asks
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException as err:
         tmp.unlink(missing_ok=True)
-        if isinstance(err, OSError):
+        if isinstance(err, OSError) and not isinstance(err, WriteError):
             raise WriteError(path, err) from err
         raise
 

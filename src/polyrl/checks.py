@@ -63,6 +63,13 @@ def require_in_range(
     return x
 
 
+def require_bool(name: str, value: bool) -> bool:
+    """Return ``value`` if it is a bool (a TOML ``true``; the string "true", or 1, is not)."""
+    if not isinstance(value, bool):
+        raise ValueError(f"{name} must be true or false, got {value!r} ({type(value).__name__})")
+    return value
+
+
 def require_int_at_least(name: str, value: int, minimum: int) -> int:
     """Return ``value`` if it is an integer >= ``minimum`` (a bool is not; a whole float,
     as TOML's 1e6, and a numpy integer are)."""

@@ -31,6 +31,7 @@ from polyrl.training.interruption import signals_held
 from polyrl.training.lifecycle import RunResult
 from polyrl.training.run_dir import CONFIG, RunDirectory
 from polyrl.training.run_lock import held
+from polyrl.video import require_video_encoder
 
 
 def _start_jax(config: TrainConfig, run_dir: RunDirectory, **kwargs: Any) -> RunResult:
@@ -88,6 +89,7 @@ def start_run(
     """
     run_dir = RunDirectory(out)
     _refuse_nested(run_dir.path)
+    _require_tools(config)
     with held(run_dir.path, "--out"):  # a live run is refused before its files are read
         if run_dir.holds_run_files() and not force:
             raise ValueError(_occupied(run_dir))
@@ -122,6 +124,7 @@ def resume_run(
             )
         if config.to_dict() != config_dict:
             raise ValueError(f"{run_dir.file(CONFIG)} does not hold a resolved config")
+        _require_tools(config)
         with signals_held(), tracked(track, run_dir.path, config_dict):
             return resume(config, run_dir, progress=progress, callback=callback)
 
@@ -135,6 +138,13 @@ def run_sweep_point(config: TrainConfig | ExploreConfig, out: str | Path) -> Any
     if (Path(out) / CONFIG).exists() and FAMILIES[config.family].resume is not None:
         return resume_run(out, progress=False)
     return start_run(config, out, force=True, progress=False)
+
+
+def _require_tools(config: TrainConfig) -> None:
+    """Refuse a run whose settings need an optional package that is missing (the video
+    encoder, for capture_video) before its directory is made."""
+    if config.loop.capture_video:
+        require_video_encoder()
 
 
 def _refuse_nested(path: Path) -> None:

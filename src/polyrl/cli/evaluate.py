@@ -7,15 +7,19 @@ of N resets with seed S + i (--seed S): a loop of your own that resets episode i
 env.reset(seed=S + i) and steps the env with policy.act(obs), where policy =
 polyrl.load(RUN), until it terminates or truncates, gives the same returns. Prints the
 mean ± std return and the mean episode length, and writes evaluation.json into the run
-directory (beside the policy file, for a file). --video DIR writes one mp4 per episode
-(needs moviepy: pip install "polyrl[video]"); MuJoCo tasks render offscreen, with
-MUJOCO_GL=egl unless MUJOCO_GL is set or a display is present.
+directory (beside the policy file, for a file): this evaluation, and under "video" the
+videos of the last evaluation that filmed (its folder, files, policy, seed and episodes),
+which an evaluation without --video keeps. --video DIR writes one mp4 per episode, a frame
+at the reset and one per step (needs imageio-ffmpeg: pip install "polyrl[video]"); MuJoCo
+tasks render offscreen, with MUJOCO_GL=egl unless MUJOCO_GL is set or a display is
+present. Without a GPU, EGL renders in software: some 5-9 frames/s for Hopper on a shared
+2-core machine, which is most of what filming costs. A progress bar on stderr counts the
+steps (frames, with --video) and their rate.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 from pathlib import Path
 
 from polyrl import atomic
@@ -46,6 +50,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="DIR",
         help="write one mp4 per episode here (None: no video)",
     )
+    p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -55,16 +60,14 @@ def run(args: argparse.Namespace) -> int:
         EVALUATION_FILE,
         check_arguments,
         evaluate,
-        require_moviepy,
+        last_video,
     )
+    from polyrl.video import require_video_encoder
 
     # Every argument is checked before the policy (JAX, maybe torch) is loaded.
     check_arguments(args.episodes, args.seed, args.max_steps)
     if args.video is not None:
-        require_moviepy()
-        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-            # MuJoCo's default renderer needs a display; EGL renders without one.
-            os.environ.setdefault("MUJOCO_GL", "egl")
+        require_video_encoder()
     policy = load(args.run, policy=args.policy)
     print(
         f"polyrl evaluate: {policy.path} ({policy.learner}) on {policy.env_id}, "
@@ -77,12 +80,23 @@ def run(args: argparse.Namespace) -> int:
         max_steps=args.max_steps,
         video_dir=args.video,
         video_prefix=Path(policy.path).stem,
+        progress=args.progress,
     )
     print(
         f"return {result.mean_return:.6g} ± {result.std_return:.6g} (mean ± std over "
         f"{args.episodes} episodes), episode length {result.mean_length:.6g} (mean)"
     )
     out = (args.run if args.run.is_dir() else args.run.parent) / EVALUATION_FILE
+    video = last_video(out)
+    if result.videos:
+        video = {
+            "dir": str(args.video),
+            "files": [p.name for p in result.videos],
+            "policy": str(policy.path),
+            "seed": args.seed,
+            "episodes": args.episodes,
+            "max_steps": args.max_steps,
+        }
     atomic.write_json(
         out,
         {
@@ -90,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
             "learner": policy.learner,
             "env_id": policy.env_id,
             "env_kwargs": policy.env_kwargs,
-            "video": None if args.video is None else str(args.video),
+            "video": video,
             **result.to_dict(),
         },
     )

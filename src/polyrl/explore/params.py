@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from functools import cache
 from typing import Any
 
-from polyrl.checks import require_choice, require_finite, require_int_at_least
+from polyrl.checks import require_bool, require_choice, require_finite, require_int_at_least
 
 
 @dataclass(frozen=True)
@@ -89,11 +89,7 @@ def _checked(name: str, value: Any, hint: Any, field: dataclasses.Field) -> Any:
             return None
         hint = next(a for a in args if a is not type(None))
     if hint is bool:
-        if not isinstance(value, bool):
-            raise ValueError(
-                f"{name} must be true or false, got {value!r} ({type(value).__name__})"
-            )
-        return value
+        return require_bool(name, value)
     if hint is str:
         if not isinstance(value, str):
             raise ValueError(f"{name} must be a name, got {value!r} ({type(value).__name__})")

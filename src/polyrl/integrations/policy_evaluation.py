@@ -18,20 +18,24 @@ at ``max_steps`` where one is given (it replaces the time limit, as
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
 import gymnasium
 import numpy as np
+from tqdm import tqdm
 
 from polyrl.checks import require_int_at_least
 from polyrl.envs.making import check_env
+from polyrl.envs.rendering import FRAMES, frame_rate, require_frames, use_offscreen_gl
+from polyrl.video import VideoWriter, require_video_encoder, video_file
 
 # Where ``polyrl evaluate`` writes its result, in the run directory.
 EVALUATION_FILE = "evaluation.json"
-
-VIDEO_EXTRA_HINT = 'pip install "polyrl[video]"'
+# An evaluation file of 10,000 episodes is some 400 kB; a larger one is not polyrl's.
+MAX_RECORD_BYTES = 1 << 20
 
 
 class ActingPolicy(Protocol):
@@ -55,6 +59,7 @@ class Evaluation:
     max_steps: int | None
     returns: tuple[float, ...]  # undiscounted
     lengths: tuple[int, ...]  # env steps
+    videos: tuple[Path, ...] = ()  # episode i's mp4, where they were filmed
 
     @property
     def mean_return(self) -> float:
@@ -70,6 +75,8 @@ class Evaluation:
         return float(np.mean(self.lengths))
 
     def to_dict(self) -> dict[str, Any]:
+        """The episodes and their statistics (the videos aside), as evaluation.json holds
+        them."""
         return {
             "episodes": len(self.returns),
             "seed": self.seed,
@@ -82,15 +89,18 @@ class Evaluation:
         }
 
 
-def require_moviepy() -> None:
-    """Refuse video recording where moviepy, which gymnasium's RecordVideo needs, is
-    missing; checked before anything is made or written."""
+def last_video(path: Path) -> dict[str, Any] | None:
+    """The "video" entry of the evaluation file at ``path``: what the last evaluation that
+    filmed wrote, which an evaluation without video keeps. None where the file is missing,
+    or is not one polyrl wrote (a JSON object of at most ``MAX_RECORD_BYTES`` whose
+    "video" is an object): a file that is not polyrl's is replaced, never trusted."""
     try:
-        import moviepy  # noqa: F401
-    except ImportError:
-        raise ValueError(
-            f"recording video needs moviepy, which is not installed: {VIDEO_EXTRA_HINT}"
-        ) from None
+        if path.stat().st_size > MAX_RECORD_BYTES:
+            return None
+        entry = json.loads(path.read_text(encoding="utf-8")).get("video")
+    except (OSError, ValueError, AttributeError):  # missing, unreadable, not an object
+        return None
+    return entry if isinstance(entry, dict) else None
 
 
 def check_arguments(episodes: int, seed: int, max_steps: int | None) -> None:
@@ -116,8 +126,10 @@ def _make_env(policy: ActingPolicy, max_steps: int | None, render: bool) -> gymn
     if max_steps is not None:
         kwargs["max_episode_steps"] = max_steps
     if render:
-        kwargs["render_mode"] = "rgb_array"
+        kwargs["render_mode"] = FRAMES
     env = gymnasium.make(policy.env_id, **kwargs)
+    if render:
+        require_frames(env, policy.env_id)
     obs_dim = int(np.prod(env.observation_space.shape))
     action_space = env.action_space
     action_dim = int(np.prod(action_space.shape))
@@ -150,6 +162,7 @@ def evaluate(
     max_steps: int | None = None,
     video_dir: str | Path | None = None,
     video_prefix: str = "policy",
+    progress: bool = False,
 ) -> Evaluation:
     """Run ``episodes`` episodes of ``policy.act`` on ``gymnasium.make(policy.env_id,
     **policy.env_kwargs)``.
@@ -161,39 +174,70 @@ def evaluate(
         max_steps: steps per episode at most, >= 1, replacing the env's own time limit;
             None keeps the env's limit.
         video_dir: where to write one mp4 per episode, ``{video_prefix}-episode-{i}.mp4``
-            (gymnasium's RecordVideo, render_mode "rgb_array"); None records nothing.
-            MuJoCo tasks render offscreen with MUJOCO_GL=egl or osmesa.
+            (render_mode "rgb_array": a frame at the reset and one after each step, each
+            file written atomically as it is rendered, ``polyrl.video``); None records
+            nothing. MuJoCo tasks render offscreen, with EGL where no display is present
+            and MUJOCO_GL is unset (``polyrl.envs.rendering.use_offscreen_gl``).
         video_prefix: the start of the video files' names.
+        progress: draw a progress bar of the env steps on stderr (frames, when filming).
 
     Raises:
-        ValueError: on bad arguments, a missing moviepy (with video), or an env whose
-            spaces differ from the policy's; nothing is written then.
+        ValueError: on bad arguments, a missing video encoder (with video), or an env
+            whose spaces differ from the policy's; nothing is written then.
     """
     check_arguments(episodes, seed, max_steps)
     if video_dir is not None:
-        require_moviepy()
+        require_video_encoder()
+        use_offscreen_gl()
     env = _make_env(policy, max_steps, render=video_dir is not None)
-    if video_dir is not None:
-        env = gymnasium.wrappers.RecordVideo(
-            env, str(video_dir), episode_trigger=lambda _: True, name_prefix=video_prefix
-        )
+    limit = env.spec.max_episode_steps if env.spec is not None else None
+    bar = tqdm(
+        total=None if limit is None else episodes * limit,
+        unit="frame" if video_dir is not None else "step",
+        desc=f"{policy.env_id} episode 1/{episodes}",
+        disable=not progress,
+        dynamic_ncols=True,
+    )
     returns: list[float] = []
     lengths: list[int] = []
+    videos: list[Path] = []
     try:
         for i in range(episodes):
-            obs, _ = env.reset(seed=seed + i)
-            total, steps, done = 0.0, 0, False
-            while not done:
-                action = policy.act(np.ravel(obs)).reshape(env.action_space.shape)
-                obs, reward, terminated, truncated, _ = env.step(action)
-                total += float(reward)
-                steps += 1
-                done = terminated or truncated
+            if video_dir is None:
+                total, steps = _episode(policy, env, seed + i, None, bar)
+            else:
+                path = Path(video_dir) / f"{video_prefix}-episode-{i}.mp4"
+                with video_file(path, frame_rate(env)) as video:
+                    total, steps = _episode(policy, env, seed + i, video, bar)
+                videos.append(path)
             returns.append(total)
             lengths.append(steps)
+            if limit is not None:  # the episodes left, at their longest
+                bar.total = bar.n + (episodes - i - 1) * limit
+            bar.set_description(f"{policy.env_id} episode {min(i + 2, episodes)}/{episodes}")
+            bar.set_postfix(last_return=f"{total:.4g}")
     finally:
-        # RecordVideo writes the last episode's file on close.
+        bar.close()
         env.close()
-    return Evaluation(
-        seed=seed, max_steps=max_steps, returns=tuple(returns), lengths=tuple(lengths)
-    )
+    return Evaluation(seed, max_steps, tuple(returns), tuple(lengths), tuple(videos))
+
+
+def _episode(
+    policy: ActingPolicy, env: gymnasium.Env, seed: int, video: VideoWriter | None, bar: tqdm
+) -> tuple[float, int]:
+    """One episode reset with ``seed``: its return and its length in env steps; each frame
+    to ``video`` where one is given (a frame at the reset, one after each step)."""
+    obs, _ = env.reset(seed=seed)
+    if video is not None:
+        video.write(env.render())
+    total, steps, done = 0.0, 0, False
+    while not done:
+        action = policy.act(np.ravel(obs)).reshape(env.action_space.shape)
+        obs, reward, terminated, truncated, _ = env.step(action)
+        if video is not None:
+            video.write(env.render())
+        total += float(reward)
+        steps += 1
+        done = terminated or truncated
+        bar.update()
+    return total, steps

@@ -37,7 +37,6 @@ from stable_baselines3.common.env_util import make_vec_env
 from tqdm import tqdm
 
 from polyrl.envs import route_mujoco_warnings
-from polyrl.envs.making import make_env
 from polyrl.explore import Explorer, build_explorer
 from polyrl.integrations.sb3 import action_noise_for
 from polyrl.integrations.sb3_learners import not_applied
@@ -45,7 +44,7 @@ from polyrl.integrations.sb3_models import TRAINED, save_model
 from polyrl.integrations.sb3_run_recorder import RunRecorder
 from polyrl.integrations.sb3_settings import SB3Arguments, sb3_arguments
 from polyrl.settings import TrainConfig
-from polyrl.training.evaluation import Evaluator
+from polyrl.training.evaluation import evaluator_for
 from polyrl.training.lifecycle import RunLifecycle, RunResult
 from polyrl.training.run_dir import RunDirectory
 from polyrl.training.seeding import Streams
@@ -88,9 +87,7 @@ def train_sb3(
         env.close()
         raise ValueError(f"env {loop.env!r} must have a Box action space, got {env.action_space}")
     built = _build_model(config, arguments, env, streams, sb3_seed)
-    evaluator = Evaluator(
-        lambda: make_env(loop.env, loop.env_kwargs), loop.eval_episodes, loop.eval_max_steps
-    )
+    evaluator = evaluator_for(loop)
     if force:
         run_dir.clear()
     run_dir.write_config(_record(config, arguments, built.exploration))

@@ -21,7 +21,7 @@ from tqdm import tqdm
 from polyrl.explore import Explorer, end_episodes
 from polyrl.integrations.sb3_models import update_counts
 from polyrl.settings import LoopConfig
-from polyrl.training.evaluation import Evaluator
+from polyrl.training.evaluation import Evaluator, films
 from polyrl.training.interruption import StopRequest
 from polyrl.training.run_dir import PHASES, RunDirectory
 
@@ -65,6 +65,7 @@ class RunRecorder(BaseCallback):
         self.eval_rng = eval_rng
         self.stop = stop
         self.steps = loop.steps
+        self.loop = loop
         self.eval_every, self.log_every = loop.eval_every, loop.log_every
         self.random_steps = random_steps
         self.warmup = warmup
@@ -102,7 +103,7 @@ class RunRecorder(BaseCallback):
             return True  # the last row comes after the last updates: _on_training_end
         evaluated = False
         if step >= self.next_eval:
-            self._evaluate()
+            self._evaluate(films(self.loop, self.next_eval, last=False))
             evaluated = True
             while self.next_eval <= step:
                 self.next_eval += self.eval_every
@@ -118,12 +119,13 @@ class RunRecorder(BaseCallback):
         # budget.
         if self.stop.requested:
             return
-        self._evaluate()
+        self._evaluate(films(self.loop, self.next_eval, last=True))
         self._log_row(True)
 
-    def _evaluate(self) -> None:
-        start = time.perf_counter()
-        returns = self.evaluator.evaluate(_act, self.model, self.eval_rng)
+    def _evaluate(self, film: bool) -> None:
+        start = time.perf_counter()  # rendering and encoding included
+        video = self.run_dir.video(self.num_timesteps) if film else None
+        returns = self.evaluator.evaluate(_act, self.model, self.eval_rng, video)
         self.last_eval = float(np.mean(returns))
         self.bar.set_postfix(eval=f"{self.last_eval:.1f}", refresh=False)
         self._excluded += time.perf_counter() - start

@@ -7,7 +7,12 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from polyrl.checks import require_int_at_least, require_non_negative, require_seed
+from polyrl.checks import (
+    require_bool,
+    require_int_at_least,
+    require_non_negative,
+    require_seed,
+)
 from polyrl.envs.kwargs import check_env_kwargs_values
 from polyrl.settings.choice import choose
 
@@ -76,6 +81,14 @@ class LoopConfig:
     eval_every: int = _setting(5_000, "env steps between evaluations")
     eval_episodes: int = _setting(10, "K: evaluation episodes of the deterministic actor")
     eval_max_steps: int = _setting(1_000, "steps per evaluation episode, at most")
+    capture_video: bool = _setting(
+        False,
+        "film the first episode of evaluations into the run's videos/ as mp4s (pip install "
+        '"polyrl[video]"); rendering takes time, left out of sps like the evaluation',
+    )
+    video_every: int = _setting(
+        1, "with capture_video: film the first evaluation, every n-th after it, and the last"
+    )
     log_every: int = _setting(1_000, "env steps between rows of metrics.csv")
     checkpoint_every: int = _setting(
         10_000, "env steps between checkpoints, at least (taken between episodes or cycles)"
@@ -89,6 +102,7 @@ class LoopConfig:
         for name, minimum in _INT_MINIMA.items():
             set_(self, name, require_int_at_least(name, getattr(self, name), minimum))
         set_(self, "seed", require_seed("seed", self.seed))
+        set_(self, "capture_video", require_bool("capture_video", self.capture_video))
         if self.eval_episodes > MAX_EVAL_EPISODES:
             raise ValueError(
                 f"eval_episodes must be <= {MAX_EVAL_EPISODES} (each episode steps an env of "
@@ -141,6 +155,7 @@ _INT_MINIMA = {
     "eval_every": 1,
     "eval_episodes": 1,
     "eval_max_steps": 1,
+    "video_every": 1,
     "log_every": 1,
     "checkpoint_every": 1,
 }

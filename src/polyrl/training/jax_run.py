@@ -22,7 +22,7 @@ from polyrl.settings import TrainConfig
 from polyrl.training import checkpoint
 from polyrl.training.behaviour import behaviour_policy
 from polyrl.training.environment import agent_spec
-from polyrl.training.evaluation import Evaluator
+from polyrl.training.evaluation import Evaluator, evaluator_for
 from polyrl.training.lifecycle import RunLifecycle, RunResult
 from polyrl.training.loops import LOOP_STATES, LOOPS
 from polyrl.training.memory import require_memory
@@ -170,9 +170,11 @@ def _restored(config: TrainConfig, run_dir: RunDirectory, env: Any) -> tuple[Run
 def _build_envs(config: TrainConfig) -> tuple[Any, Evaluator]:
     loop = config.loop
     env = make_env(loop.env, loop.env_kwargs)
-    evaluator = Evaluator(
-        lambda: make_env(loop.env, loop.env_kwargs), loop.eval_episodes, loop.eval_max_steps
-    )
+    try:
+        evaluator = evaluator_for(loop)
+    except BaseException:
+        env.close()
+        raise
     return env, evaluator
 
 

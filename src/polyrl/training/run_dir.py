@@ -12,6 +12,8 @@
     model.zip         an SB3 run's trained model
     evaluation.json   the last ``polyrl evaluate`` of the run
     tensorboard/      TensorBoard events (``polyrl.training.tensorboard_events``)
+    videos/           with capture_video: eval-step-N-episode-0.mp4, the first episode of
+                      the evaluation at env step N (``polyrl.training.evaluation.films``)
 
 Anything that trains, here or in a grid of runs, writes this format through
 ``RunDirectory``; reports read it back the same way.
@@ -69,6 +71,9 @@ TENSORBOARD = "tensorboard"
 # A temporary file of an atomic write (polyrl.atomic) or of an SB3 model's save.
 _TEMPORARY = re.compile(r"\.[^/]+\.[0-9a-f]{16}\.tmp|\.model\.zip\.[^/]+\.zip")
 EXPLORATION_PARTS = "exploration"  # a training run's exploration, in parts
+VIDEOS = "videos"  # a run's filmed evaluation episodes
+# The folders of a run, removed with its files.
+_RUN_FOLDERS = (TENSORBOARD, EXPLORATION_PARTS, VIDEOS)
 # An exploration row is one env step: its observation, action, 2-D position and counters,
 # 1.5 kB for Humanoid's 348 observations; 8 KiB holds observations of about 2,000 floats.
 EXPLORATION_ROW_CAP = 8 * 1024
@@ -185,8 +190,7 @@ class RunDirectory:
         )
 
     def holds_run_files(self) -> bool:
-        folders = (TENSORBOARD, EXPLORATION_PARTS)
-        return any(self.file(name).exists() for name in (*RUN_FILES, *folders))
+        return any(self.file(name).exists() for name in (*RUN_FILES, *_RUN_FOLDERS))
 
     def clear(self) -> None:
         """Remove this directory's run files (and only those), and the temporary files a
@@ -194,19 +198,23 @@ class RunDirectory:
         self.remove_temporaries()
         for name in RUN_FILES:
             self.file(name).unlink(missing_ok=True)
-        shutil.rmtree(self.file(TENSORBOARD), ignore_errors=True)
-        shutil.rmtree(self.file(EXPLORATION_PARTS), ignore_errors=True)
+        for name in _RUN_FOLDERS:
+            shutil.rmtree(self.file(name), ignore_errors=True)
 
     def remove_temporaries(self) -> None:
         """Remove what writers killed mid-write left beside the run's files and parts: the
         temporary files of ``polyrl.atomic`` (``.NAME.<16 hex>.tmp``) and of an SB3 model's
         save (``.model.zip.*.zip``). Only the process holding the run's lock writes here,
         so none of them is being written."""
-        for folder in (self.path, self.file(EXPLORATION_PARTS)):
+        for folder in (self.path, *(self.file(name) for name in (EXPLORATION_PARTS, VIDEOS))):
             if folder.is_dir():
                 for path in folder.iterdir():
                     if _TEMPORARY.fullmatch(path.name) and path.is_file():
                         path.unlink(missing_ok=True)
+
+    def video(self, env_step: int) -> Path:
+        """Where the first episode of the evaluation at ``env_step`` is filmed."""
+        return self.file(VIDEOS) / f"eval-step-{env_step}-episode-0.mp4"
 
     # --- config ---------------------------------------------------------------------------
 

@@ -28,6 +28,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import jax
@@ -43,7 +44,7 @@ from polyrl.training.accounting import accounting, count_updates
 from polyrl.training.behaviour import acting_view
 from polyrl.training.compile_clock import compile_seconds
 from polyrl.training.divergence import check_metrics
-from polyrl.training.evaluation import Evaluator
+from polyrl.training.evaluation import Evaluator, films
 from polyrl.training.interruption import StopRequest
 from polyrl.training.rollout import EnvRunner, TransitionBlock
 from polyrl.training.run_dir import CHECKPOINT, RunDirectory
@@ -61,12 +62,15 @@ class RunEvent:
         env_step: env steps so far.
         returns: the evaluation episodes' returns (K,); None at a checkpoint.
         mean_return: their mean; at a checkpoint, the last evaluation's.
+        video: the mp4 of the evaluation's first episode, where it was filmed
+            (``capture_video``); None otherwise.
     """
 
     kind: str
     env_step: int
     returns: np.ndarray | None
     mean_return: float | None
+    video: Path | None = None
 
 
 # callback(event) -> False stops the run cleanly (anything else lets it go on).
@@ -190,7 +194,7 @@ class TrainingSession:
             self._check_learning()  # before an evaluation or a row records a diverged learner
         evaluated = False
         if run.env_step >= run.next_eval or run.env_step >= self.loop.steps:
-            self._evaluate()
+            self._evaluate(films(self.loop, run.next_eval, last=run.env_step >= self.loop.steps))
             evaluated = True
             while run.next_eval <= run.env_step:
                 run.next_eval += self.loop.eval_every
@@ -255,19 +259,22 @@ class TrainingSession:
         metrics = {k: float(v) for k, v in jax.device_get(self.run.last_metrics).items()}
         check_metrics(metrics, self.run.env_step)
 
-    def _evaluate(self) -> None:
+    def _evaluate(self, film: bool) -> None:
+        """Evaluate the actor, its first episode filmed where ``film``; rendering and
+        encoding count as evaluation time, left out of the interval's sps."""
         # Updates still running asynchronously belong to training, not to the evaluation.
         jax.block_until_ready(self.run.learner)
         start, compiled = time.perf_counter(), compile_seconds()
         # The actor alone is handed to each step's call (behaviour.acting_view says why).
         actor = acting_view(self.run.learner, self.learner.acting_fields)
-        returns = self.evaluator.evaluate(self.learner.act, actor, self.run.eval_rng)
+        video = self.run_dir.video(self.run.env_step) if film else None
+        returns = self.evaluator.evaluate(self.learner.act, actor, self.run.eval_rng, video)
         self.run.last_eval = float(returns.mean())
         self.run_dir.tensorboard.write_evaluation(self.run.env_step, returns)
         if self.run.best_eval is None or self.run.last_eval > self.run.best_eval:
             self.run.best_eval = self.run.last_eval
             self.save_policy("best")
-        self._tell(RunEvent("evaluation", self.run.env_step, returns, self.run.last_eval))
+        self._tell(RunEvent("evaluation", self.run.env_step, returns, self.run.last_eval, video))
         # Compilation during the evaluation is already left out through the compile clock.
         self._excluded += (time.perf_counter() - start) - (compile_seconds() - compiled)
         self._bar.set_postfix(eval=f"{self.run.last_eval:.1f}", refresh=False)
