@@ -12,9 +12,9 @@ videos of the last evaluation that filmed (its folder, files, policy, seed and e
 which an evaluation without --video keeps. --video DIR writes one mp4 per episode, a frame
 at the reset and one per step (needs imageio-ffmpeg: pip install "polyrl[video]"); MuJoCo
 tasks render offscreen, with MUJOCO_GL=egl unless MUJOCO_GL is set or a display is
-present. Without a GPU, EGL renders in software: some 5-9 frames/s for Hopper on a shared
-2-core machine, which is most of what filming costs. A progress bar on stderr counts the
-steps (frames, with --video) and their rate.
+present. Without a GPU, EGL renders in software: some 240 ms of CPU a 480x480 Hopper
+frame, 5-7 frames/s on a shared 2-core machine, nearly all of what filming costs. A
+progress bar on stderr counts the steps (frames, with --video) and their rate.
 """
 
 from __future__ import annotations

@@ -6,8 +6,9 @@ the plain loop; by default polyrl-ddpg with --explorer polyrl, else off-policy. 
 come from --preset, then --config FILE.toml (loop settings at the top level, [agent],
 [explorer] and [env_kwargs] tables), then the options below, each overriding the one
 before; a table's name key picks the learner or the strategy. Writes the run directory
---out: config.json, metrics.csv, exploration/, checkpoint.npz, status.json. --resume DIR
-continues a killed or interrupted run exactly from its last checkpoint.
+--out: config.json, metrics.csv, exploration/, checkpoint.npz, status.json, and videos/
+with --capture-video. --resume DIR continues a killed or interrupted run exactly from its
+last checkpoint.
 """
 
 from __future__ import annotations

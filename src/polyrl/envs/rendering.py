@@ -5,8 +5,8 @@ construction, seeding and dynamics (a MuJoCo task's step never reads its render 
 unless it is "human"), and frames (H, W, 3) uint8 from ``env.render()``. MuJoCo's default
 OpenGL backend (GLFW) needs a display; ``use_offscreen_gl`` picks EGL where there is none
 and MUJOCO_GL is unset, before the first frame. Without a GPU, EGL renders through Mesa's
-llvmpipe, in software: Hopper's 480x480 frames at 5-9 frames/s on a shared 2-core machine
-(docs/benchmarks.md), which is what filming costs there.
+llvmpipe, in software: some 240 ms of CPU a 480x480 Hopper frame, 5-7 frames/s on a
+shared 2-core machine (docs/benchmarks.md), which is what filming costs there.
 """
 
 from __future__ import annotations

@@ -83,11 +83,13 @@ class LoopConfig:
     eval_max_steps: int = _setting(1_000, "steps per evaluation episode, at most")
     capture_video: bool = _setting(
         False,
-        "film the first episode of evaluations into the run's videos/ as mp4s (pip install "
-        '"polyrl[video]"); rendering takes time, left out of sps like the evaluation',
+        "film the first episode of evaluations (those video_every picks) into "
+        'RUN/videos/eval-step-N-episode-0.mp4 (pip install "polyrl[video]"); the returns '
+        "are unchanged; rendering (without a GPU, some 240 ms of CPU a 480x480 MuJoCo "
+        "frame) counts as evaluation time, left out of sps",
     )
     video_every: int = _setting(
-        1, "with capture_video: film the first evaluation, every n-th after it, and the last"
+        1, "with capture_video: film the first evaluation, every n-th after it and the last"
     )
     log_every: int = _setting(1_000, "env steps between rows of metrics.csv")
     checkpoint_every: int = _setting(
