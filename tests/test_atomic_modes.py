@@ -15,6 +15,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from polyrl import atomic
+from polyrl.video import video_file
 
 
 @contextlib.contextmanager
@@ -33,8 +34,20 @@ def _save_figure(path: Path) -> None:
     atomic.save_figure(path, fig)
 
 
+def _replace(path: Path) -> None:
+    with atomic.replacing(path) as tmp:
+        tmp.write_bytes(b"written by name")
+
+
+def _write_video(path: Path) -> None:
+    with video_file(path, fps=30) as video:
+        video.write(np.zeros((16, 16, 3), np.uint8))
+
+
 WRITERS: dict[str, tuple[str, Callable[[Path], None]]] = {
     "write_bytes": ("data.bin", lambda p: atomic.write_bytes(p, b"\x00\x01")),
+    "replacing": ("by-name.bin", _replace),
+    "video_file": ("episode.mp4", _write_video),
     "write_text": ("notes.txt", lambda p: atomic.write_text(p, "hello\n")),
     "write_json": ("config.json", lambda p: atomic.write_json(p, {"a": np.arange(3)})),
     "save_npz": ("arrays.npz", lambda p: atomic.save_npz(p, x=np.zeros((2, 3)))),
