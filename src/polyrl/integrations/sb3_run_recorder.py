@@ -4,9 +4,9 @@ polyrl's own loop does (``polyrl.integrations.sb3_baselines``).
 Rows and evaluations follow the JAX session's schedule (``polyrl.training.session``): a row
 every ``log_every`` env steps and at the end, an evaluation every ``eval_every`` steps and
 at the end, by polyrl's own ``Evaluator`` (K episodes of the deterministic policy, each
-reset seeded from the run's ``eval_env`` stream, at most ``eval_max_steps`` steps). So an
-SB3 run and a JAX run of one config evaluate at the same env steps on the same episodes'
-starts.
+reset seeded from the run's ``eval_env`` stream, at most ``eval_max_steps`` steps; the
+first filmed where ``capture_video`` chooses the evaluation). So an SB3 run and a JAX run
+of one config evaluate at the same env steps on the same episodes' starts.
 """
 
 from __future__ import annotations

@@ -45,7 +45,7 @@ class Evaluator:
         self.envs = [(make_filmed_env or make_env)()]
         self.envs += [make_env() for _ in range(episodes - 1)]
         self.max_steps = max_steps
-        self.films = make_filmed_env is not None
+        self.can_film = make_filmed_env is not None
 
     def evaluate(
         self,
@@ -64,7 +64,7 @@ class Evaluator:
         """
         if video is None:
             return self._episodes(act, state, rng, None)
-        if not self.films:
+        if not self.can_film:
             raise ValueError("this Evaluator was made without make_filmed_env: it cannot film")
         filmed = self.envs[0]
         with video_file(video, frame_rate(filmed)) as writer:
