@@ -280,7 +280,9 @@ class TrainingSession:
         self._bar.set_postfix(eval=f"{self.run.last_eval:.1f}", refresh=False)
 
     def _tell(self, event: RunEvent) -> None:
-        if self.callback is not None and self.callback(event) is False:
+        stopped = self.callback is not None and self.callback(event) is False
+        # A stop asked at the budget's last step stops nothing: the run trained it whole.
+        if stopped and event.env_step < self.loop.steps:
             self.stop_reason = f"the callback stopped the run at its {event.kind} at env step "
             self.stop_reason += str(event.env_step)
 
