@@ -7,6 +7,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from polyrl.envs import known_env_ids, position_xy, task_info
+from polyrl.envs.catalog import ROBOTICS_MAZES
+from polyrl.envs.making import make_env
 
 ALL_IDS = known_env_ids()
 DENSE_IDS = [
@@ -36,7 +38,7 @@ def test_env_checker_passes(env_id):
 @pytest.mark.parametrize("env_id", ALL_IDS)
 def test_same_seed_gives_the_same_trajectory(env_id):
     def rollout(seed):
-        env = gymnasium.make(env_id)
+        env = make_env(env_id)  # as polyrl makes it: a Dict observation laid flat
         env.action_space.seed(seed)
         obs, _ = env.reset(seed=seed)
         steps = [(obs, 0.0)]
@@ -59,13 +61,14 @@ def test_same_seed_gives_the_same_trajectory(env_id):
 @pytest.mark.parametrize("env_id", ALL_IDS)
 def test_task_info_reads_dimensions_and_bounds_from_the_spaces(env_id):
     info = task_info(env_id)
-    env = gymnasium.make(env_id)
+    env = make_env(env_id)
     assert info.observation_dim == env.observation_space.shape[0]
     assert info.action_dim == env.action_space.shape[0]
     np.testing.assert_array_equal(info.action_low, env.action_space.low)
     np.testing.assert_array_equal(info.action_high, env.action_space.high)
     assert info.max_episode_steps == env.spec.max_episode_steps
-    assert info.reward == ("sparse" if env_id.startswith("polyrl/") else "dense")
+    sparse = env_id.startswith("polyrl/") or env_id in ROBOTICS_MAZES
+    assert info.reward == ("sparse" if sparse else "dense")
     env.close()
 
 
@@ -144,3 +147,30 @@ def test_position_xy_refuses_an_env_it_does_not_know():
     env = gymnasium.make("Pendulum-v1")
     with pytest.raises(ValueError, match="position_xy does not know PendulumEnv"):
         position_xy(env)
+
+
+def test_the_robotics_mazes_are_listed_and_observed_flat_in_a_fixed_order():
+    """With the robotics extra (installed by dev), gymnasium-robotics' PointMazes are
+    known tasks; polyrl observes their Dict laid flat in the Dict space's key order
+    (achieved_goal, desired_goal, observation), step for step the env's own Dict, and
+    position_xy is the point's (x, y), the achieved goal."""
+    from polyrl.envs.flat_observation import observation_layout
+
+    assert set(ROBOTICS_MAZES) <= set(ALL_IDS)
+    env_id = "gymnasium_robotics:PointMaze_UMaze-v3"
+    flat, raw = make_env(env_id), gymnasium.make(env_id)
+    assert observation_layout(flat) == (
+        ("achieved_goal", 2), ("desired_goal", 2), ("observation", 4)
+    )  # fmt: skip
+    got, _ = flat.reset(seed=0)
+    want, _ = raw.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        parts = [want["achieved_goal"], want["desired_goal"], want["observation"]]
+        np.testing.assert_array_equal(got, np.concatenate(parts))
+        np.testing.assert_array_equal(position_xy(flat), want["achieved_goal"])
+        action = rng.uniform(-1, 1, 2).astype(np.float32)
+        got, *_ = flat.step(action)
+        want, *_ = raw.step(action)
+    flat.close()
+    raw.close()

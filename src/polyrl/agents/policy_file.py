@@ -22,7 +22,7 @@ import hashlib
 import json
 import os
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -42,6 +42,7 @@ from polyrl.agents.policy_metadata import (
     read_metadata,
 )
 from polyrl.agents.registry import get_learner, learner_names
+from polyrl.envs.flat_observation import flatten_observation
 from polyrl.version import __version__
 
 # Which policy of a run -> the name its files have in the run directory.
@@ -104,6 +105,7 @@ class Policy:
         env_kwargs: dict[str, Any],
         extra: dict[str, Any],
         path: Path,
+        observation_layout: tuple[tuple[str, int], ...] | None = None,
     ) -> None:
         self.learner = learner
         self.obs_dim = spec.obs_dim
@@ -115,6 +117,7 @@ class Policy:
         self.env_kwargs = env_kwargs
         self.extra = extra
         self.path = path
+        self.observation_layout = observation_layout
         _, action = _ACTORS[learner](spec, hidden_sizes)
         self._params = jax.device_put(params)
         self._action = jax.jit(action)
@@ -123,7 +126,9 @@ class Policy:
         """Deterministic actions, float32, inside the action box.
 
         Args:
-            obs: one observation (obs_dim,) or a batch (B, obs_dim); cast to float32.
+            obs: one observation (obs_dim,) or a batch (B, obs_dim); cast to float32. For a
+                task that observes a Dict, one Dict observation as the env gives it, laid
+                flat as in training (``observation_layout``).
 
         Returns:
             (action_dim,) for one observation, (B, action_dim) for a batch: bit for bit
@@ -133,6 +138,13 @@ class Policy:
         Raises:
             ValueError: where ``obs`` has another shape.
         """
+        if isinstance(obs, Mapping):
+            if self.observation_layout is None:
+                raise ValueError(
+                    f"this policy (trained on {self.env_id}) takes flat observations of "
+                    f"{self.obs_dim} values, not a dict"
+                )
+            obs = flatten_observation(obs, self.observation_layout)
         x = np.asarray(obs, dtype=np.float32)
         if x.ndim not in (1, 2) or x.shape[-1] != self.obs_dim:
             raise ValueError(
@@ -201,6 +213,7 @@ def save_policy(
     env_id: str,
     env_kwargs: dict[str, Any],
     extra: dict[str, Any] | None = None,
+    observation_layout: Sequence[tuple[str, int]] | None = None,
 ) -> Path:
     """Write the actor of ``learner_state`` as the policy file ``directory/name``.
 
@@ -214,6 +227,8 @@ def save_policy(
         env_id: the gymnasium id the policy acts in.
         env_kwargs: keyword arguments of ``gymnasium.make`` for that env (JSON-able).
         extra: more JSON-able facts to keep, e.g. ``{"env_step": ..., "eval_return": ...}``.
+        observation_layout: how the task's Dict observations were laid flat, (key, size)
+            in order (``polyrl.envs.flat_observation``), so that the policy takes them.
 
     Returns:
         The path of ``{name}.json``, which ``load_policy`` takes.
@@ -249,6 +264,8 @@ def save_policy(
         "extra": extra or {},
         "params_sha256": hashlib.sha256(data).hexdigest(),
     }
+    if observation_layout is not None:
+        metadata["observation_layout"] = [[str(k), int(n)] for k, n in observation_layout]
     directory = Path(directory)
     atomic.write_bytes(directory / f"{name}.msgpack", data)
     json_path = directory / f"{name}.json"
@@ -316,4 +333,5 @@ def load_policy(path: str | os.PathLike) -> Policy:
         env_kwargs=metadata.env_kwargs,
         extra=metadata.extra,
         path=json_path,
+        observation_layout=metadata.observation_layout,
     )

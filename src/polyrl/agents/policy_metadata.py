@@ -42,6 +42,8 @@ class PolicyMetadata:
         env_id, env_kwargs: the task it was trained on.
         extra: what the saver added.
         params_sha256: the SHA-256 of the parameters' .msgpack, hex.
+        observation_layout: how a Dict observation is laid flat, where the task has one
+            (``polyrl.envs.flat_observation``).
     """
 
     learner: str
@@ -51,6 +53,8 @@ class PolicyMetadata:
     env_kwargs: dict[str, Any]
     extra: dict[str, Any]
     params_sha256: str
+    # A Dict-observing task's parts laid flat, (key, size) in order; None for a Box task.
+    observation_layout: tuple[tuple[str, int], ...] | None = None
 
     def max_params_bytes(self) -> int:
         """The most bytes the parameters' .msgpack of this network can take: its weights
@@ -144,9 +148,27 @@ def _checked(data: dict[str, Any], learner: str) -> PolicyMetadata:
         if not isinstance(value, kind):
             raise TypeError(f"{name} must be a {kind.__name__}, got {value!r}")
     spec = AgentSpec(obs_dim=obs_dim, action_dim=action_dim, action_low=low, action_high=high)
+    layout = _layout(data.get("observation_layout"), obs_dim)
     return PolicyMetadata(
-        learner, spec, sizes, env_id, dict(env_kwargs), dict(extra), data["params_sha256"]
+        learner, spec, sizes, env_id, dict(env_kwargs), dict(extra), data["params_sha256"],
+        layout,
+    )  # fmt: skip
+
+
+def _layout(value: Any, obs_dim: int) -> tuple[tuple[str, int], ...] | None:
+    """A layout of [key, size] pairs whose sizes add up to ``obs_dim``, or None."""
+    if value is None:
+        return None
+    ok = isinstance(value, list) and all(
+        isinstance(p, list) and len(p) == 2 and isinstance(p[0], str) for p in value
     )
+    if not ok:
+        raise ValueError(f"observation_layout must be a list of [key, size], got {value!r}")
+    layout = tuple((k, require_int_at_least("observation_layout size", _strict_int(n), 1))
+                   for k, n in value)  # fmt: skip
+    if sum(n for _, n in layout) != obs_dim:
+        raise ValueError(f"observation_layout's sizes {layout} do not add up to obs_dim {obs_dim}")
+    return layout
 
 
 def _strict_int(value: Any) -> int:

@@ -12,6 +12,7 @@ polyrl takes an invalid state to be one where gymnasium reports ``terminated``.
 from __future__ import annotations
 
 import functools
+import importlib.util
 from dataclasses import dataclass
 
 import gymnasium
@@ -44,6 +45,20 @@ _DENSE_TASKS: dict[str, tuple[str, str]] = {
     "Ant-v5": (_ANT_FALLS, _GROUND_XY),
 }
 _MAZE_FACTS = (_MAZE_NEVER, "point (x, y), cells")
+# gymnasium-robotics' goal-conditioned mazes (the robotics extra), listed where it is
+# installed; each observes a Dict, laid flat (polyrl.envs.flat_observation).
+ROBOTICS_MAZES = (
+    "gymnasium_robotics:PointMaze_UMaze-v3",
+    "gymnasium_robotics:PointMaze_Medium-v3",
+)
+_ROBOTICS_FACTS = (
+    "never: a continuing task (continuing_task=True), truncated at its step limit",
+    "point (x, y), m (the achieved goal)",
+)
+_ROBOTICS_RULE = (
+    "1 on each step within 0.45 of the goal (info['success']: reached the goal), else 0; "
+    "observes a Dict, laid flat: achieved_goal, desired_goal, observation"
+)
 
 
 @dataclass(frozen=True)
@@ -78,8 +93,9 @@ class TaskInfo:
 
 def known_env_ids() -> list[str]:
     """Every task polyrl knows: the gymnasium v5 tasks, the sparse variants, the maze and
-    the room."""
-    return [*_DENSE_TASKS, *SPARSE_TASKS, MAZE_ID, ROOM_ID]
+    the room, and gymnasium-robotics' mazes where it is installed."""
+    robotics = list(ROBOTICS_MAZES) if importlib.util.find_spec("gymnasium_robotics") else []
+    return [*_DENSE_TASKS, *SPARSE_TASKS, MAZE_ID, ROOM_ID, *robotics]
 
 
 @functools.cache
@@ -99,6 +115,9 @@ def task_info(env_id: str) -> TaskInfo:
         base_id = SPARSE_TASKS[env_id][1]
         invalid_state, position = _DENSE_TASKS[base_id]
         reward = SPARSE
+    elif env_id in ROBOTICS_MAZES:
+        invalid_state, position = _ROBOTICS_FACTS
+        reward, rule = SPARSE, _ROBOTICS_RULE
     else:
         invalid_state, position = _MAZE_FACTS
         reward, rule = SPARSE, "1 on entering the goal cell, which ends the episode"
@@ -115,10 +134,10 @@ def task_info(env_id: str) -> TaskInfo:
             action_dim=int(act_space.shape[0]),
             action_low=tuple(float(v) for v in act_space.low),
             action_high=tuple(float(v) for v in act_space.high),
-            max_episode_steps=gymnasium.spec(env_id).max_episode_steps,
+            max_episode_steps=gymnasium.spec(env_id.rpartition(":")[2]).max_episode_steps,
             reward=reward,
             reward_rule=rule,
-            has_invalid_states=invalid_state not in (_NEVER, _MAZE_NEVER),
+            has_invalid_states=invalid_state not in (_NEVER, _MAZE_NEVER, _ROBOTICS_FACTS[0]),
             invalid_state=invalid_state,
             position=position,
         )

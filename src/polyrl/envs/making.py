@@ -12,6 +12,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from polyrl.envs.flat_observation import flatten_dict_observations
 from polyrl.envs.kwargs import check_env_kwargs
 from polyrl.envs.quiet import make
 
@@ -82,7 +83,8 @@ def _steps_with(env_id: str, kwargs_json: str) -> None:
 
 def make_env(env_id: str, env_kwargs: Mapping[str, Any] | None = None) -> gym.Env:
     """``gymnasium.make(env_id, **env_kwargs)``, refused unless both spaces are
-    finite-bounded Boxes.
+    finite-bounded Boxes; a Dict of Box observations is laid flat
+    (``polyrl.envs.flat_observation``).
 
     The loop feeds the learner flat float32 observations and acts in the action box, so
     discrete spaces and unbounded actions cannot be used.
@@ -93,6 +95,7 @@ def make_env(env_id: str, env_kwargs: Mapping[str, Any] | None = None) -> gym.En
         env = make(env_id, **kwargs)
     except (gym.error.Error, TypeError) as err:  # refused where check_env could not tell
         raise ValueError(f"cannot make env {env_id!r} with env_kwargs {kwargs}: {err}") from None
+    env = flatten_dict_observations(env)  # a goal-conditioned task's Dict, laid flat
     action_space, obs_space = env.action_space, env.observation_space
     if not isinstance(action_space, gym.spaces.Box):
         env.close()

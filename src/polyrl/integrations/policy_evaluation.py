@@ -28,6 +28,7 @@ import numpy as np
 from tqdm import tqdm
 
 from polyrl.checks import require_int_at_least
+from polyrl.envs.flat_observation import flatten_dict_observations
 from polyrl.envs.making import check_env
 from polyrl.envs.rendering import FRAMES, frame_rate, require_frames, use_offscreen_gl
 from polyrl.video import VideoWriter, require_video_encoder, video_file
@@ -127,7 +128,7 @@ def _make_env(policy: ActingPolicy, max_steps: int | None, render: bool) -> gymn
         kwargs["max_episode_steps"] = max_steps
     if render:
         kwargs["render_mode"] = FRAMES
-    env = gymnasium.make(policy.env_id, **kwargs)
+    env = flatten_dict_observations(gymnasium.make(policy.env_id, **kwargs))  # as trained
     if render:
         require_frames(env, policy.env_id)
     obs_dim = int(np.prod(env.observation_space.shape))

@@ -37,6 +37,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from tqdm import tqdm
 
 from polyrl.envs import route_mujoco_warnings
+from polyrl.envs.flat_observation import flatten_dict_observations
 from polyrl.explore import Explorer, build_explorer
 from polyrl.integrations.sb3 import action_noise_for
 from polyrl.integrations.sb3_learners import not_applied
@@ -82,7 +83,10 @@ def train_sb3(
     streams = Streams(loop.seed)
     sb3_seed = int(streams.sequence("networks").generate_state(1)[0] >> 1)
     route_mujoco_warnings()  # make_vec_env calls gymnasium.make itself
-    env = make_vec_env(loop.env, n_envs=1, seed=sb3_seed, env_kwargs=dict(loop.env_kwargs))
+    env = make_vec_env(
+        loop.env, n_envs=1, seed=sb3_seed, env_kwargs=dict(loop.env_kwargs),
+        wrapper_class=flatten_dict_observations,  # a Dict task's, as polyrl's own runs see it
+    )  # fmt: skip
     if not isinstance(env.action_space, gymnasium.spaces.Box):
         env.close()
         raise ValueError(f"env {loop.env!r} must have a Box action space, got {env.action_space}")

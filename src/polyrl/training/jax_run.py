@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from polyrl.agents import get_learner
+from polyrl.envs.flat_observation import observation_layout
 from polyrl.envs.making import make_env
 from polyrl.settings import TrainConfig
 from polyrl.training import checkpoint
@@ -71,7 +72,7 @@ def start(
         raise
     if force:
         run_dir.clear()
-    run_dir.write_config(config.to_dict())
+    run_dir.write_config(config.to_dict(), observation_layout(env))
     return _train(config, run_dir, state, env, evaluator, progress, callback)
 
 

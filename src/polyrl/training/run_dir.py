@@ -30,6 +30,7 @@ import platform
 import re
 import shutil
 import traceback
+from collections.abc import Sequence
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -237,8 +238,16 @@ class RunDirectory:
 
     # --- config ---------------------------------------------------------------------------
 
-    def write_config(self, config: dict[str, Any]) -> None:
-        atomic.write_json(self.file(CONFIG), {"config": config, "versions": software_versions()})
+    def write_config(
+        self, config: dict[str, Any], observation: Sequence[Sequence[Any]] | None = None
+    ) -> None:
+        """config.json: the resolved ``config``, the software's versions and, for a task
+        observed as a Dict, ``observation``: how its parts were laid flat, (key, size) in
+        order (``polyrl.envs.flat_observation``)."""
+        data: dict[str, Any] = {"config": config, "versions": software_versions()}
+        if observation is not None:
+            data["observation"] = {"flattened_dict": [[k, n] for k, n in observation]}
+        atomic.write_json(self.file(CONFIG), data)
 
     def read_config(self) -> dict[str, Any]:
         """The resolved config a run was started with."""

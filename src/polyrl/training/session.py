@@ -38,6 +38,7 @@ from tqdm import tqdm
 from polyrl import replay
 from polyrl.agents import Learner
 from polyrl.agents.policy_file import RUN_POLICIES, save_policy
+from polyrl.envs.flat_observation import observation_layout
 from polyrl.settings import TrainConfig
 from polyrl.training import checkpoint
 from polyrl.training.accounting import accounting, count_updates
@@ -295,6 +296,7 @@ class TrainingSession:
             env_id=self.loop.env,
             env_kwargs=self.loop.env_kwargs,
             extra={"env_step": self.run.env_step, "eval_return": self.run.last_eval},
+            observation_layout=observation_layout(self.runner.env),
         )
 
     def _log_row(self, phase: str, evaluated: bool) -> None:
