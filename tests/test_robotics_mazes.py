@@ -92,3 +92,38 @@ def test_a_box_policy_refuses_a_dict_observation(tmp_path, tiny_run):
     assert policy.observation_layout is None
     with pytest.raises(ValueError, match="takes flat observations of 3 values, not a dict"):
         policy.act({"observation": np.zeros(3)})
+
+
+def test_an_sb3_run_on_a_point_maze_loads_as_a_policy_that_takes_the_env_s_dict(tmp_path):
+    out = tmp_path / "sb3"
+    assert main([
+        "train", "--env", ENV, "--agent", "sb3-td3", "--explorer", "gaussian", "--preset",
+        "fast", "--steps", "300", "--random-steps", "100", "--learning-starts", "100",
+        "--eval-every", "300", "--eval-episodes", "1", "--no-progress", "--out", str(out),
+    ]) == 0  # fmt: skip
+    assert json.loads((out / "config.json").read_text())["observation"] == {
+        "flattened_dict": LAYOUT
+    }
+    policy = polyrl.load(out)
+    env = gymnasium.make(ENV)
+    obs, _ = env.reset(seed=1)
+    flat = np.concatenate([obs["achieved_goal"], obs["desired_goal"], obs["observation"]])
+    np.testing.assert_array_equal(policy.act(obs), policy.act(flat.astype(np.float32)))
+    env.close()
+
+
+def test_the_ant_maze_s_position_is_its_achieved_goal():
+    from polyrl.envs import position_xy
+    from polyrl.envs.making import make_env
+
+    env_id = "gymnasium_robotics:AntMaze_UMaze-v5"
+    flat, raw = make_env(env_id), gymnasium.make(env_id)
+    flat.reset(seed=0)
+    want, _ = raw.reset(seed=0)
+    action = np.zeros(8, dtype=np.float32)
+    for _ in range(5):
+        np.testing.assert_array_equal(position_xy(flat), want["achieved_goal"])
+        flat.step(action)
+        want, *_ = raw.step(action)
+    flat.close()
+    raw.close()

@@ -50,10 +50,11 @@ _MAZE_FACTS = (_MAZE_NEVER, "point (x, y), cells")
 ROBOTICS_MAZES = (
     "gymnasium_robotics:PointMaze_UMaze-v3",
     "gymnasium_robotics:PointMaze_Medium-v3",
+    "gymnasium_robotics:AntMaze_UMaze-v5",
 )
 _ROBOTICS_FACTS = (
     "never: a continuing task (continuing_task=True), truncated at its step limit",
-    "point (x, y), m (the achieved goal)",
+    "point or ant torso (x, y), m (the achieved goal)",
 )
 _ROBOTICS_RULE = (
     "1 on each step within 0.45 of the goal (info['success']: reached the goal), else 0; "

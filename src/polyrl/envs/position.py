@@ -8,7 +8,7 @@ tasks), not from the observation, which for most tasks leaves the torso position
   (x, z), forward position and height above the ground, metres.
 - Reacher: the fingertip's (x, y), metres (the arm is fixed at the origin).
 - Maze2D and Room2D: the point's (x, y), cells.
-- gymnasium-robotics' PointMaze: the point's (x, y), m.
+- gymnasium-robotics' PointMaze and AntMaze: the point's or the ant torso's (x, y), m.
 
 The sparse variants read as the task they are built on.
 """
@@ -40,9 +40,10 @@ def position_xy(env: gymnasium.Env) -> np.ndarray:
 
     if isinstance(base, Maze2DEnv):
         return base.position
-    point_env = getattr(base, "point_env", None)  # gymnasium-robotics' PointMaze
-    if point_env is not None and type(base).__name__ == "PointMazeEnv":
-        return np.array(point_env.data.qpos[0:2], dtype=np.float64)
+    # gymnasium-robotics' mazes: the point's, or the ant's free joint's, qpos[0:2].
+    for kind, inner in (("PointMazeEnv", "point_env"), ("AntMazeEnv", "ant_env")):
+        if type(base).__name__ == kind:
+            return np.array(getattr(base, inner).data.qpos[0:2], dtype=np.float64)
     from gymnasium.envs.mujoco.ant_v5 import AntEnv
     from gymnasium.envs.mujoco.half_cheetah_v5 import HalfCheetahEnv
     from gymnasium.envs.mujoco.hopper_v5 import HopperEnv
@@ -63,7 +64,7 @@ def position_xy(env: gymnasium.Env) -> np.ndarray:
     raise ValueError(
         f"position_xy does not know {type(base).__name__}; it reads Swimmer, Reacher, Hopper, "
         "HalfCheetah, Walker2d, Humanoid and Ant (v5), their polyrl sparse variants and "
-        "polyrl/Maze2D-v0 (and Room2D-v0), and gymnasium-robotics' PointMaze"
+        "polyrl/Maze2D-v0 (and Room2D-v0), and gymnasium-robotics' PointMaze and AntMaze"
     )
 
 

@@ -37,7 +37,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from tqdm import tqdm
 
 from polyrl.envs import route_mujoco_warnings
-from polyrl.envs.flat_observation import flatten_dict_observations
+from polyrl.envs.flat_observation import flatten_dict_observations, observation_layout
 from polyrl.explore import Explorer, build_explorer
 from polyrl.integrations.sb3 import action_noise_for
 from polyrl.integrations.sb3_learners import not_applied
@@ -94,7 +94,9 @@ def train_sb3(
     evaluator = evaluator_for(loop)
     if force:
         run_dir.clear()
-    run_dir.write_config(_record(config, arguments, built.exploration))
+    run_dir.write_config(
+        _record(config, arguments, built.exploration), observation_layout(env.envs[0])
+    )
     lifecycle = RunLifecycle(run_dir)
     bar = tqdm(total=loop.steps, desc=f"{loop.agent} on {loop.env}", unit="step",
                disable=not progress)  # fmt: skip

@@ -9,6 +9,7 @@ as ``polyrl.agents.policy_file.Policy`` does: ``act``, ``predict``, ``obs_dim``,
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +17,7 @@ import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 
 from polyrl.checks import require_choice
+from polyrl.envs.flat_observation import flatten_observation
 from polyrl.integrations import SB3_MODEL
 from polyrl.integrations.sb3_learners import SB3_LEARNERS
 from polyrl.integrations.sb3_model_file import load_model
@@ -44,12 +46,14 @@ class SB3Policy:
         env_id: str,
         path: Path,
         env_kwargs: dict[str, Any] | None = None,
+        observation_layout: tuple[tuple[str, int], ...] | None = None,
     ) -> None:
         self.model = model
         self.learner = learner
         self.env_id = env_id
         self.env_kwargs: dict[str, Any] = dict(env_kwargs or {})
         self.path = path
+        self.observation_layout = observation_layout
         self.obs_dim = int(np.prod(model.observation_space.shape))
         self.action_dim = int(np.prod(model.action_space.shape))
         self.action_low = np.asarray(model.action_space.low, np.float32).reshape(-1)
@@ -59,7 +63,8 @@ class SB3Policy:
         """SB3's deterministic actions, float32, inside the action box.
 
         Args:
-            obs: one observation (obs_dim,) or a batch (B, obs_dim).
+            obs: one observation (obs_dim,) or a batch (B, obs_dim); for a task that
+                observes a Dict, one Dict observation as the env gives it.
 
         Returns:
             (action_dim,) for one observation, (B, action_dim) for a batch.
@@ -75,6 +80,13 @@ class SB3Policy:
     ) -> tuple[np.ndarray, None]:
         """SB3's own ``predict`` on the shapes ``act`` takes: ``(action, None)``; with
         ``deterministic=False``, a sample of the model's policy."""
+        if isinstance(obs, Mapping):  # a Dict task's own observation, laid flat as trained
+            if self.observation_layout is None:
+                raise ValueError(
+                    f"this policy (trained on {self.env_id}) takes flat observations of "
+                    f"{self.obs_dim} values, not a dict"
+                )
+            obs = flatten_observation(obs, self.observation_layout)
         x = np.asarray(obs, dtype=np.float32)
         if x.ndim not in (1, 2) or x.shape[-1] != self.obs_dim:
             raise ValueError(
@@ -127,4 +139,5 @@ def load_sb3_policy(run_dir: str | os.PathLike) -> SB3Policy:
         env_id=config.loop.env,
         path=path,
         env_kwargs=dict(config.loop.env_kwargs),
+        observation_layout=run.observation_layout(),
     )

@@ -249,6 +249,20 @@ class RunDirectory:
             data["observation"] = {"flattened_dict": [[k, n] for k, n in observation]}
         atomic.write_json(self.file(CONFIG), data)
 
+    def observation_layout(self) -> tuple[tuple[str, int], ...] | None:
+        """How the run's task's Dict observations were laid flat (``write_config``'s
+        ``observation``), None for a Box task; a malformed entry is a ValueError."""
+        try:
+            data = json.loads(self.file(CONFIG).read_text(encoding="utf-8"))
+            entry = data.get("observation")
+            if entry is None:
+                return None
+            return tuple((str(k), int(n)) for k, n in entry["flattened_dict"])
+        except (OSError, ValueError, KeyError, TypeError, AttributeError) as err:
+            raise ValueError(
+                f"{self.file(CONFIG)} has a corrupt observation entry: {err}"
+            ) from None
+
     def read_config(self) -> dict[str, Any]:
         """The resolved config a run was started with."""
         try:
