@@ -34,7 +34,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    args.retry_failed = False
     check_backend_arguments(args)
     from polyrl.experiments.tune_file import load_tune
     from polyrl.experiments.tuning import describe_part

@@ -143,6 +143,7 @@ class _Tuner:
         self.store = SweepStore(out)
         self.storage = optuna.storages.RDBStorage(f"sqlite:///{(out / TUNE_DB).resolve()}")
         self.in_flight: list[_Trial] = []
+        self._readers: dict[int, optuna.Study] = {}
 
     # --- studies ------------------------------------------------------------------------
 
@@ -163,7 +164,10 @@ class _Tuner:
         )  # fmt: skip
 
     def trials(self, part: int) -> list[optuna.trial.FrozenTrial]:
-        return self.study(part).get_trials(deepcopy=False)
+        # One handle per part for reading: each read goes to the storage, so it is fresh.
+        if part not in self._readers:
+            self._readers[part] = self.study(part)
+        return self._readers[part].get_trials(deepcopy=False)
 
     # --- the loop -----------------------------------------------------------------------
 
