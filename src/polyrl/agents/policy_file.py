@@ -43,6 +43,7 @@ from polyrl.agents.policy_metadata import (
 )
 from polyrl.agents.registry import get_learner, learner_names
 from polyrl.envs.flat_observation import flatten_observation
+from polyrl.envs.wrappers import check_wrapper_values
 from polyrl.version import __version__
 
 # Which policy of a run -> the name its files have in the run directory.
@@ -90,6 +91,8 @@ class Policy:
         hidden_sizes: widths of the actor's hidden layers.
         env_id, env_kwargs: the task it was trained on, ``gymnasium.make(env_id,
             **env_kwargs)``.
+        wrappers: the gymnasium wrappers it was trained with, applied in order to that
+            env (``polyrl.envs.wrappers``); ``polyrl evaluate`` applies them.
         extra: what the saver added (for example the env step and evaluation return).
         path: the policy's JSON file.
     """
@@ -106,6 +109,7 @@ class Policy:
         extra: dict[str, Any],
         path: Path,
         observation_layout: tuple[tuple[str, int], ...] | None = None,
+        wrappers: Sequence[dict[str, Any]] = (),
     ) -> None:
         self.learner = learner
         self.obs_dim = spec.obs_dim
@@ -115,6 +119,7 @@ class Policy:
         self.hidden_sizes = hidden_sizes
         self.env_id = env_id
         self.env_kwargs = env_kwargs
+        self.wrappers = [dict(w) for w in wrappers]
         self.extra = extra
         self.path = path
         self.observation_layout = observation_layout
@@ -214,6 +219,7 @@ def save_policy(
     env_kwargs: dict[str, Any],
     extra: dict[str, Any] | None = None,
     observation_layout: Sequence[tuple[str, int]] | None = None,
+    wrappers: Sequence[dict[str, Any]] = (),
 ) -> Path:
     """Write the actor of ``learner_state`` as the policy file ``directory/name``.
 
@@ -229,6 +235,7 @@ def save_policy(
         extra: more JSON-able facts to keep, e.g. ``{"env_step": ..., "eval_return": ...}``.
         observation_layout: how the task's Dict observations were laid flat, (key, size)
             in order (``polyrl.envs.flat_observation``), so that the policy takes them.
+        wrappers: the gymnasium wrappers of the env, in order (``polyrl.envs.wrappers``).
 
     Returns:
         The path of ``{name}.json``, which ``load_policy`` takes.
@@ -245,6 +252,7 @@ def save_policy(
     if not isinstance(env_kwargs, dict):
         raise ValueError(f"env_kwargs must be a dict, got {env_kwargs!r}")
     _require_json("env_kwargs", env_kwargs)
+    wrappers = check_wrapper_values(wrappers)
     _require_json("extra", extra or {})
     learner = _learner_name(learner_state)
     spec: AgentSpec = learner_state.spec
@@ -264,6 +272,8 @@ def save_policy(
         "extra": extra or {},
         "params_sha256": hashlib.sha256(data).hexdigest(),
     }
+    if wrappers:  # a policy without keeps the file of before wrappers
+        metadata["wrappers"] = wrappers
     if observation_layout is not None:
         metadata["observation_layout"] = [[str(k), int(n)] for k, n in observation_layout]
     directory = Path(directory)
@@ -334,4 +344,5 @@ def load_policy(path: str | os.PathLike) -> Policy:
         extra=metadata.extra,
         path=json_path,
         observation_layout=metadata.observation_layout,
+        wrappers=metadata.wrappers,
     )

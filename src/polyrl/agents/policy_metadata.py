@@ -20,6 +20,7 @@ from typing import Any
 
 from polyrl.agents.base import AgentSpec
 from polyrl.checks import format_bytes, require_int_at_least, unknown_name_message
+from polyrl.envs.wrappers import check_wrapper_values
 from polyrl.version import __version__
 
 FORMAT = "polyrl-policy"
@@ -44,6 +45,8 @@ class PolicyMetadata:
         params_sha256: the SHA-256 of the parameters' .msgpack, hex.
         observation_layout: how a Dict observation is laid flat, where the task has one
             (``polyrl.envs.flat_observation``).
+        wrappers: the gymnasium wrappers the task was trained with, in order
+            (``polyrl.envs.wrappers``).
     """
 
     learner: str
@@ -55,6 +58,7 @@ class PolicyMetadata:
     params_sha256: str
     # A Dict-observing task's parts laid flat, (key, size) in order; None for a Box task.
     observation_layout: tuple[tuple[str, int], ...] | None = None
+    wrappers: tuple[dict[str, Any], ...] = ()
 
     def max_params_bytes(self) -> int:
         """The most bytes the parameters' .msgpack of this network can take: its weights
@@ -149,9 +153,10 @@ def _checked(data: dict[str, Any], learner: str) -> PolicyMetadata:
             raise TypeError(f"{name} must be a {kind.__name__}, got {value!r}")
     spec = AgentSpec(obs_dim=obs_dim, action_dim=action_dim, action_low=low, action_high=high)
     layout = _layout(data.get("observation_layout"), obs_dim)
+    wrappers = tuple(check_wrapper_values(data.get("wrappers", [])))
     return PolicyMetadata(
         learner, spec, sizes, env_id, dict(env_kwargs), dict(extra), data["params_sha256"],
-        layout,
+        layout, wrappers,
     )  # fmt: skip
 
 

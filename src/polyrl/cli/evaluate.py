@@ -2,7 +2,8 @@
 
 RUN is a run directory (its policy-final, or policy-best with --policy best; an SB3 run's
 model.zip) or a policy file (.json, .msgpack or their stem). The task is the one the
-policy was trained on, gymnasium.make(env_id, **env_kwargs) from its JSON. Episode i
+policy was trained on, gymnasium.make(env_id, **env_kwargs) from its JSON, wrapped by its
+wrappers in order. Episode i
 of N resets with seed S + i (--seed S): a loop of your own that resets episode i with
 env.reset(seed=S + i) and steps the env with policy.act(obs), where policy =
 polyrl.load(RUN), until it terminates or truncates, gives the same returns. Prints the
@@ -104,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
             "learner": policy.learner,
             "env_id": policy.env_id,
             "env_kwargs": policy.env_kwargs,
+            **({"wrappers": policy.wrappers} if policy.wrappers else {}),
             "video": video,
             **result.to_dict(),
         },

@@ -24,6 +24,7 @@ import numpy as np
 from polyrl import atomic
 from polyrl.checks import require_int_at_least, require_output_dir, require_positive
 from polyrl.cli.env_kwargs import add_env_kwargs
+from polyrl.cli.wrappers import add_wrappers
 from polyrl.envs.making import check_env_steps
 from polyrl.explore import explorer_names
 from polyrl.explore.trace import ExplorationTrace
@@ -34,6 +35,7 @@ from polyrl.training.run_dir import RunDirectory
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--env", default="Swimmer-v5", help="gymnasium id of the task, or module:id")
     add_env_kwargs(p, "env_kwargs", {})
+    add_wrappers(p, "wrappers", [])
     p.add_argument(
         "--explorer", default="polyrl", help=f"strategy, one of {', '.join(explorer_names())}"
     )
@@ -107,9 +109,9 @@ def run(args: argparse.Namespace) -> int:
     cell = require_positive("--cell", args.cell)
     config = ExploreConfig.make(
         args.explorer, parse_params(args.param), env=args.env, env_kwargs=args.env_kwargs,
-        steps=steps, seed=args.seed, state_cell=cell,
+        wrappers=args.wrappers, steps=steps, seed=args.seed, state_cell=cell,
     )  # fmt: skip
-    check_env_steps(config.env, config.env_kwargs)  # before anything is written
+    check_env_steps(config.env, config.env_kwargs, config.wrappers)  # before anything is written
     run_dir = RunDirectory(out)
     result = run_exploration(config, run_dir, force=args.force, progress=args.progress)
     title = f"{args.explorer} on {args.env}\n{steps} steps, seed {args.seed}"

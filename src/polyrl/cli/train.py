@@ -4,11 +4,11 @@
 exploration phase driven by the strategy, then the policy phase, every cycle), off-policy
 the plain loop; by default polyrl-ddpg with --explorer polyrl, else off-policy. Settings
 come from --preset, then --config FILE.toml (loop settings at the top level, [agent],
-[explorer] and [env_kwargs] tables), then the options below, each overriding the one
-before; a table's name key picks the learner or the strategy. Writes the run directory
---out: config.json, metrics.csv, exploration/, checkpoint.npz, status.json, and videos/
-with --capture-video. --resume DIR continues a killed or interrupted run exactly from its
-last checkpoint.
+[explorer] and [env_kwargs] tables, [[wrapper]] tables), then the options below, each
+overriding the one before; a table's name key picks the learner or the strategy. Writes
+the run directory --out: config.json, metrics.csv, exploration/, checkpoint.npz,
+status.json, and videos/ with --capture-video. --resume DIR continues a killed or
+interrupted run exactly from its last checkpoint.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from polyrl.agents import learner_names as jax_learner_names
 from polyrl.agents.config import SETTING_HELP
 from polyrl.checks import require_output_dir
 from polyrl.cli.env_kwargs import add_env_kwargs
+from polyrl.cli.wrappers import add_wrappers
 from polyrl.explore import explorer_names
 from polyrl.settings import DEFAULT_PRESET, LOOP_FIELDS, PRESETS, LoopConfig, load_toml
 from polyrl.settings.learners import learner_names
@@ -53,6 +54,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     for field in dataclasses.fields(LoopConfig):
         if field.name == "env_kwargs":  # KEY=VALUE items, not one value
             add_env_kwargs(loop, "loop.env_kwargs", argparse.SUPPRESS)
+            continue
+        if field.name == "wrappers":  # --wrapper NAME, each with its --wrapper-kwargs
+            add_wrappers(loop, "loop.wrappers", argparse.SUPPRESS)
             continue
         choices = {"agent": learner_names(), "explorer": explorer_names()}.get(field.name)
         help_text = field.metadata["help"]

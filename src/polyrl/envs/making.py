@@ -6,7 +6,7 @@ import difflib
 import functools
 import importlib
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -15,6 +15,7 @@ import numpy as np
 from polyrl.envs.flat_observation import flatten_dict_observations
 from polyrl.envs.kwargs import check_env_kwargs
 from polyrl.envs.quiet import make
+from polyrl.envs.wrappers import Wrapper, apply_wrappers, check_wrappers
 
 
 def check_env_id(env_id: str) -> None:
@@ -47,55 +48,85 @@ def check_env_id(env_id: str) -> None:
     )
 
 
-def check_env(env_id: str, env_kwargs: Mapping[str, Any] | None = None) -> None:
-    """Refuse an unknown id (``check_env_id``) or a keyword argument the env does not
-    accept, naming what it accepts where its constructor tells (``envs.kwargs``)."""
+def check_env(
+    env_id: str,
+    env_kwargs: Mapping[str, Any] | None = None,
+    wrappers: Sequence[Wrapper] = (),
+) -> None:
+    """Refuse an unknown id (``check_env_id``), a keyword argument the env does not
+    accept, naming what it accepts where its constructor tells (``envs.kwargs``), or a
+    wrapper that cannot be imported or is given a keyword it does not take
+    (``envs.wrappers``)."""
     check_env_id(env_id)
     check_env_kwargs(env_id, env_kwargs or {})
+    check_wrappers(wrappers)
 
 
-def check_env_steps(env_id: str, env_kwargs: Mapping[str, Any] | None = None) -> None:
-    """``check_env``, then, where keyword arguments are given, make the env with them,
-    reset it and take one step: a value of an accepted name but the wrong kind (a string
-    where the env multiplies by a number) fails only once the env uses it, which would
-    otherwise be at a run's first step, after its files are written."""
-    check_env(env_id, env_kwargs)
-    if env_kwargs:
-        _steps_with(env_id, json.dumps(dict(env_kwargs), sort_keys=True, default=repr))
+def check_env_steps(
+    env_id: str,
+    env_kwargs: Mapping[str, Any] | None = None,
+    wrappers: Sequence[Wrapper] = (),
+) -> None:
+    """``check_env``, then, where keyword arguments or wrappers are given, make the env
+    with them, reset it and take one step: a value of an accepted name but the wrong kind
+    (a string where the env multiplies by a number) fails only once the env uses it, which
+    would otherwise be at a run's first step, after its files are written."""
+    check_env(env_id, env_kwargs, wrappers)
+    if env_kwargs or wrappers:
+        given = {"kwargs": dict(env_kwargs or {}), "wrappers": list(wrappers)}
+        _steps_with(env_id, json.dumps(given, sort_keys=True, default=repr))
 
 
 @functools.lru_cache(maxsize=64)  # a sweep's points share a few envs and kwargs
-def _steps_with(env_id: str, kwargs_json: str) -> None:
-    kwargs = json.loads(kwargs_json)
-    env = make_env(env_id, kwargs)
+def _steps_with(env_id: str, given_json: str) -> None:
+    given = json.loads(given_json)
+    kwargs, wrappers = given["kwargs"], given["wrappers"]
+    env = make_env(env_id, kwargs, wrappers)
     try:
         env.reset(seed=0)
         low, high = env.action_space.low, env.action_space.high
         env.step(((low + high) / 2).astype(env.action_space.dtype))
     except Exception as err:  # the env's own code: any error it raises is the kwargs'
+        with_wrappers = f" and wrappers {[w['name'] for w in wrappers]}" if wrappers else ""
         raise ValueError(
-            f"env {env_id!r} with env_kwargs {kwargs} fails on its first reset and step, "
+            f"env {env_id!r} with env_kwargs {kwargs}{with_wrappers} fails on its first "
+            "reset and step, "
             f"{type(err).__name__}: {err}"
         ) from None
     finally:
         env.close()
 
 
-def make_env(env_id: str, env_kwargs: Mapping[str, Any] | None = None) -> gym.Env:
-    """``gymnasium.make(env_id, **env_kwargs)``, refused unless both spaces are
-    finite-bounded Boxes; a Dict of Box observations is laid flat
-    (``polyrl.envs.flat_observation``).
+def wrap_made(env: gym.Env, wrappers: Sequence[Wrapper] = ()) -> gym.Env:
+    """A made env as polyrl's runs see it: ``wrappers`` in order, then a Dict of Box
+    observations laid flat (a goal-conditioned task's). SB3's ``make_vec_env`` takes it
+    as its ``wrapper_class``, so an SB3 run sees the env as a polyrl run does."""
+    return flatten_dict_observations(apply_wrappers(env, wrappers))
+
+
+def make_env(
+    env_id: str,
+    env_kwargs: Mapping[str, Any] | None = None,
+    wrappers: Sequence[Wrapper] = (),
+) -> gym.Env:
+    """``gymnasium.make(env_id, **env_kwargs)`` wrapped by ``wrappers`` in order
+    (``polyrl.envs.wrappers``), refused unless both spaces are finite-bounded Boxes; a
+    Dict of Box observations is laid flat after the wrappers
+    (``polyrl.envs.flat_observation``), so a wrapper sees the env's own observations.
 
     The loop feeds the learner flat float32 observations and acts in the action box, so
     discrete spaces and unbounded actions cannot be used.
     """
     kwargs = dict(env_kwargs or {})
-    check_env(env_id, kwargs)
+    check_env(env_id, kwargs, wrappers)
     try:
         env = make(env_id, **kwargs)
     except (gym.error.Error, TypeError) as err:  # refused where check_env could not tell
         raise ValueError(f"cannot make env {env_id!r} with env_kwargs {kwargs}: {err}") from None
-    env = flatten_dict_observations(env)  # a goal-conditioned task's Dict, laid flat
+    try:
+        env = wrap_made(env, wrappers)
+    except TypeError as err:  # a value of the wrong kind, where the signature could not tell
+        raise ValueError(f"env {env_id!r}: a wrapper refused its kwargs: {err}") from None
     action_space, obs_space = env.action_space, env.observation_space
     if not isinstance(action_space, gym.spaces.Box):
         env.close()

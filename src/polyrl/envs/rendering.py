@@ -12,13 +12,14 @@ shared 2-core machine (docs/benchmarks.md), which is what filming costs there.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 from polyrl.envs.making import make_env
+from polyrl.envs.wrappers import Wrapper
 
 FRAMES = "rgb_array"
 # Playback speed of a task that does not state its own (gymnasium's metadata "render_fps").
@@ -32,11 +33,15 @@ def use_offscreen_gl() -> None:
         os.environ.setdefault("MUJOCO_GL", "egl")
 
 
-def make_filmed_env(env_id: str, env_kwargs: Mapping[str, Any] | None = None) -> gym.Env:
-    """``make_env(env_id, env_kwargs)`` rendering frames, refused (ValueError) where the
-    env cannot render them."""
+def make_filmed_env(
+    env_id: str,
+    env_kwargs: Mapping[str, Any] | None = None,
+    wrappers: Sequence[Wrapper] = (),
+) -> gym.Env:
+    """``make_env(env_id, env_kwargs, wrappers)`` rendering frames, refused (ValueError)
+    where the env cannot render them."""
     use_offscreen_gl()
-    env = make_env(env_id, {**(env_kwargs or {}), "render_mode": FRAMES})
+    env = make_env(env_id, {**(env_kwargs or {}), "render_mode": FRAMES}, wrappers)
     require_frames(env, env_id)
     return env
 

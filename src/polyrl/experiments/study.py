@@ -44,7 +44,7 @@ def coverage_points(runs: list[RunPoint], steps: int, seeds: int) -> list[RunPoi
         for seed in range(seeds):
             config = ExploreConfig(
                 env=loop.env, explorer=loop.explorer, params=run.config.explorer,
-                steps=steps, seed=seed, env_kwargs=dict(loop.env_kwargs),
+                steps=steps, seed=seed, env_kwargs=dict(loop.env_kwargs), wrappers=loop.wrappers,
             )  # fmt: skip
             name = f"{COVERAGE_PREFIX}__{run_name({**point, 'seed': seed})}"
             points.setdefault(name, RunPoint(name, {**point, "seed": seed}, config))

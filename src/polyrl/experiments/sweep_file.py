@@ -9,6 +9,9 @@
     batch_size = 64
     [base.explorer.pink]                  # one strategy's own values, beside the others'
     sigma = 0.3
+    [[base.wrapper]]                      # a gymnasium wrapper of every run's task
+    name = "gymnasium.wrappers:TimeLimit"
+    kwargs = { max_episode_steps = 500 }
 
     [grid]                                # the axes; every combination is one run
     env = ["Hopper-v5", "Swimmer-v5"]

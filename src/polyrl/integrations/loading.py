@@ -8,8 +8,8 @@ trained it.
 
 A run directory is recognised by its config.json with a policy-*.json beside it, or, for
 an SB3 run, with model.zip. Every policy returned has ``act``, ``predict``, ``obs_dim``,
-``action_dim``, ``action_low``, ``action_high``, ``env_id``, ``env_kwargs``, ``learner``
-and ``path``.
+``action_dim``, ``action_low``, ``action_high``, ``env_id``, ``env_kwargs``, ``wrappers``
+(the run's gymnasium wrappers, in order), ``learner`` and ``path``.
 """
 
 from __future__ import annotations

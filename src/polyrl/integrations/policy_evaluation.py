@@ -3,7 +3,7 @@
 Episode i resets with ``seed + i`` and the policy acts deterministically, so a user's own
 loop gives the same returns:
 
-    env = gymnasium.make(policy.env_id, **policy.env_kwargs)
+    env = gymnasium.make(policy.env_id, **policy.env_kwargs)  # then policy.wrappers, in order
     for i in range(episodes):
         obs, _ = env.reset(seed=seed + i)
         done = False
@@ -28,8 +28,7 @@ import numpy as np
 from tqdm import tqdm
 
 from polyrl.checks import require_int_at_least
-from polyrl.envs.flat_observation import flatten_dict_observations
-from polyrl.envs.making import check_env
+from polyrl.envs.making import check_env, wrap_made
 from polyrl.envs.rendering import FRAMES, frame_rate, require_frames, use_offscreen_gl
 from polyrl.video import VideoWriter, require_video_encoder, video_file
 
@@ -48,6 +47,7 @@ class ActingPolicy(Protocol):
     action_high: np.ndarray
     env_id: str
     env_kwargs: dict[str, Any]
+    wrappers: list[dict[str, Any]]  # polyrl.envs.wrappers, applied in order
 
     def act(self, obs: Any) -> np.ndarray: ...
 
@@ -115,7 +115,7 @@ def check_arguments(episodes: int, seed: int, max_steps: int | None) -> None:
 
 def _make_env(policy: ActingPolicy, max_steps: int | None, render: bool) -> gymnasium.Env:
     """The policy's task, refused unless its spaces are those the policy was trained on."""
-    check_env(policy.env_id, policy.env_kwargs)
+    check_env(policy.env_id, policy.env_kwargs, policy.wrappers)
     registered = gymnasium.spec(policy.env_id.rpartition(":")[2])  # module: imported by now
     limit = policy.env_kwargs.get("max_episode_steps", registered.max_episode_steps)
     if max_steps is None and limit is None:
@@ -128,7 +128,7 @@ def _make_env(policy: ActingPolicy, max_steps: int | None, render: bool) -> gymn
         kwargs["max_episode_steps"] = max_steps
     if render:
         kwargs["render_mode"] = FRAMES
-    env = flatten_dict_observations(gymnasium.make(policy.env_id, **kwargs))  # as trained
+    env = wrap_made(gymnasium.make(policy.env_id, **kwargs), policy.wrappers)  # as trained
     if render:
         require_frames(env, policy.env_id)
     obs_dim = int(np.prod(env.observation_space.shape))

@@ -37,7 +37,8 @@ from stable_baselines3.common.env_util import make_vec_env
 from tqdm import tqdm
 
 from polyrl.envs import route_mujoco_warnings
-from polyrl.envs.flat_observation import flatten_dict_observations, observation_layout
+from polyrl.envs.flat_observation import observation_layout
+from polyrl.envs.making import make_env
 from polyrl.explore import Explorer, build_explorer
 from polyrl.integrations.sb3 import action_noise_for
 from polyrl.integrations.sb3_learners import not_applied
@@ -82,10 +83,12 @@ def train_sb3(
     arguments = sb3_arguments(config)
     streams = Streams(loop.seed)
     sb3_seed = int(streams.sequence("networks").generate_state(1)[0] >> 1)
-    route_mujoco_warnings()  # make_vec_env calls gymnasium.make itself
+    route_mujoco_warnings()
+    # The env as a polyrl run makes it (its wrappers, then a Dict task's observations laid
+    # flat), inside SB3's Monitor, which must see where the wrappers end episodes.
     env = make_vec_env(
-        loop.env, n_envs=1, seed=sb3_seed, env_kwargs=dict(loop.env_kwargs),
-        wrapper_class=flatten_dict_observations,  # a Dict task's, as polyrl's own runs see it
+        lambda **kwargs: make_env(loop.env, kwargs, loop.wrappers), n_envs=1, seed=sb3_seed,
+        env_kwargs=dict(loop.env_kwargs),
     )  # fmt: skip
     if not isinstance(env.action_space, gymnasium.spaces.Box):
         env.close()

@@ -75,7 +75,7 @@ def load_model(path: Path, config: TrainConfig) -> BaseAlgorithm:
             f"{path}: its policy_kwargs {saved!r} are not those of the run's config.json "
             f"(net_arch {net_arch}); it is not loaded"
         )
-    env = make_env(loop.env, loop.env_kwargs)
+    env = make_env(loop.env, loop.env_kwargs, loop.wrappers)
     try:
         replaced = _replacements(loop.agent, env, arguments)
     finally:

@@ -34,6 +34,7 @@ class SB3Policy:
         action_low, action_high: the action box, float32 arrays (action_dim,), env units.
         env_id, env_kwargs: the task, ``gymnasium.make(env_id, **env_kwargs)``, as the
             run's config.json records it.
+        wrappers: the run's gymnasium wrappers, in order (``polyrl.envs.wrappers``).
         model: the SB3 model itself.
         path: the model.zip it was loaded from.
     """
@@ -47,11 +48,13 @@ class SB3Policy:
         path: Path,
         env_kwargs: dict[str, Any] | None = None,
         observation_layout: tuple[tuple[str, int], ...] | None = None,
+        wrappers: list[dict[str, Any]] | None = None,
     ) -> None:
         self.model = model
         self.learner = learner
         self.env_id = env_id
         self.env_kwargs: dict[str, Any] = dict(env_kwargs or {})
+        self.wrappers: list[dict[str, Any]] = [dict(w) for w in wrappers or []]
         self.path = path
         self.observation_layout = observation_layout
         self.obs_dim = int(np.prod(model.observation_space.shape))
@@ -139,5 +142,6 @@ def load_sb3_policy(run_dir: str | os.PathLike) -> SB3Policy:
         env_id=config.loop.env,
         path=path,
         env_kwargs=dict(config.loop.env_kwargs),
+        wrappers=config.loop.wrappers,
         observation_layout=run.observation_layout(),
     )

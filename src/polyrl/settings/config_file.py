@@ -11,6 +11,9 @@ malformed TOML and unknown keys with the closest valid names.
     persistence_length = 0.04
     [explorer.gaussian]     # values for that strategy alone, should the run use it
     sigma = 0.4
+    [[wrapper]]             # a gymnasium wrapper of the task; the tables apply in order
+    name = "gymnasium.wrappers:TimeLimit"
+    kwargs = { max_episode_steps = 100 }
     [track]                 # log the run to W&B, as --track does
     project = "polyrl"
 """
@@ -28,6 +31,7 @@ from polyrl.settings.toml_file import read_toml
 
 Sections = dict[str, dict[str, Any]]
 TRACK_TABLE = "track"  # W&B tracking of the run (integrations.wandb_tracking), not a setting
+WRAPPER_TABLES = "wrapper"  # [[wrapper]]: the loop's wrappers, one table each, in order
 
 
 def load_toml(path: str | Path) -> Sections:
@@ -80,13 +84,15 @@ def split_sections(data: dict[str, Any], where: str) -> Sections:
                     raise ValueError(
                         f"{where}: " + unknown_name_message(f"[{key}] key", sub, [*valid, "name"])
                     )
+        elif key == WRAPPER_TABLES:
+            sections["loop"]["wrappers"] = value
         elif key in LOOP_FIELDS or key in RENAMED_LOOP_FIELDS:
             sections["loop"][RENAMED_LOOP_FIELDS.get(key, key)] = value
         elif key in agent_keys or key in explorer_keys:
             table = "agent" if key in agent_keys else "explorer"
             raise ValueError(f"{where}: {key!r} belongs in the [{table}] table")
         else:
-            valid = [*LOOP_FIELDS, "[agent]", "[explorer]"]
+            valid = [*LOOP_FIELDS, "[agent]", "[explorer]", f"[[{WRAPPER_TABLES}]]"]
             raise ValueError(f"{where}: " + unknown_name_message("key", key, valid))
     return sections
 

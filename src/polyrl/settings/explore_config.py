@@ -10,6 +10,7 @@ from typing import Any
 from polyrl.checks import require_int_at_least, require_positive, require_seed
 from polyrl.envs.kwargs import check_env_kwargs_values
 from polyrl.envs.making import check_env
+from polyrl.envs.wrappers import check_wrapper_values
 from polyrl.explore import make_params
 from polyrl.explore.params import StrategyParams
 
@@ -23,6 +24,7 @@ class ExploreConfig:
     Attributes:
         env: the gymnasium id (or module:id), its action space a Box.
         env_kwargs: keyword arguments of the task.
+        wrappers: gymnasium wrappers of the task, in order (``polyrl.envs.wrappers``).
         explorer: the strategy's name.
         params: its validated parameters (``polyrl.explore.make_params``).
         steps: env steps to take, >= 2.
@@ -37,15 +39,17 @@ class ExploreConfig:
     steps: int
     seed: int = 0
     env_kwargs: dict[str, Any] = dataclasses.field(default_factory=dict, hash=False)
+    wrappers: list[dict[str, Any]] = dataclasses.field(default_factory=list, hash=False)
     state_cell: float = 0.05
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         set_(self, "env_kwargs", check_env_kwargs_values(self.env_kwargs))
+        set_(self, "wrappers", check_wrapper_values(self.wrappers))
         set_(self, "steps", require_int_at_least("steps", self.steps, 2))
         set_(self, "seed", require_seed("seed", self.seed))
         set_(self, "state_cell", require_positive("cell", self.state_cell))
-        check_env(self.env, self.env_kwargs)
+        check_env(self.env, self.env_kwargs, self.wrappers)
 
     @classmethod
     def make(
@@ -56,7 +60,7 @@ class ExploreConfig:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-able data, as the run's config.json begins; ``from_dict`` inverts it."""
-        return {
+        data = {
             "command": EXPLORE_COMMAND,
             "env": self.env,
             "env_kwargs": dict(self.env_kwargs),
@@ -66,12 +70,16 @@ class ExploreConfig:
             "seed": self.seed,
             "state_cell": self.state_cell,
         }
+        if self.wrappers:  # a run without keeps the config.json of before wrappers
+            data["wrappers"] = [dict(w) for w in self.wrappers]
+        return data
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ExploreConfig:
         """Rebuild and revalidate a config written by ``to_dict``."""
         return cls.make(
             data["explorer"], data.get("explorer_params", {}), env=data["env"],
-            env_kwargs=data.get("env_kwargs", {}), steps=data["steps"],
+            env_kwargs=data.get("env_kwargs", {}), wrappers=data.get("wrappers", []),
+            steps=data["steps"],
             seed=data.get("seed", 0), state_cell=data.get("state_cell", 0.05),
         )  # fmt: skip

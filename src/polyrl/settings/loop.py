@@ -14,6 +14,7 @@ from polyrl.checks import (
     require_seed,
 )
 from polyrl.envs.kwargs import check_env_kwargs_values
+from polyrl.envs.wrappers import check_wrapper_values
 from polyrl.settings.choice import choose
 
 
@@ -38,6 +39,15 @@ class LoopConfig:
         default_factory=dict,
         hash=False,
         metadata={"help": "keyword arguments of the task, gymnasium.make(env, **env_kwargs)"},
+    )
+    # Not hashed: a list. Each checked where the env is made (polyrl.envs.wrappers).
+    wrappers: list[dict[str, Any]] = dataclasses.field(
+        default_factory=list,
+        hash=False,
+        metadata={
+            "help": "gymnasium wrappers applied to the task in order, each a table of name "
+            "('module:Class') and kwargs"
+        },
     )
     agent: str = _setting(
         "ddpg",
@@ -101,6 +111,7 @@ class LoopConfig:
         if not isinstance(self.env, str) or not self.env:
             raise ValueError(f"env must be a non-empty gymnasium id, got {self.env!r}")
         set_(self, "env_kwargs", check_env_kwargs_values(self.env_kwargs))
+        set_(self, "wrappers", check_wrapper_values(self.wrappers))
         for name, minimum in _INT_MINIMA.items():
             set_(self, name, require_int_at_least(name, getattr(self, name), minimum))
         set_(self, "seed", require_seed("seed", self.seed))

@@ -60,7 +60,7 @@ def _resolve(merged: MergedSettings, lenient: bool) -> tuple[TrainConfig, frozen
         given_agent = [k for k in merged.agent if k in learner.refused_agent]
         _refuse_inexpressible(learner, refused, given_agent)
     config = complete_config(loop, agent, explorer)
-    check_env_steps(config.loop.env, config.loop.env_kwargs)
+    check_env_steps(config.loop.env, config.loop.env_kwargs, config.loop.wrappers)
     return config, frozenset(unused)
 
 

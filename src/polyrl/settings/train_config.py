@@ -45,6 +45,8 @@ class TrainConfig:
             # A run with none keeps the config.json it had before env_kwargs existed, so
             # that those runs resume and compare equal to it.
             del loop["env_kwargs"]
+        if not loop["wrappers"]:  # likewise a run without wrappers
+            del loop["wrappers"]
         if not loop["capture_video"] and loop["video_every"] == 1:
             # Likewise a run that films nothing, with the config.json of before filming.
             del loop["capture_video"], loop["video_every"]

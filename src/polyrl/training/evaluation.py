@@ -106,8 +106,8 @@ class Evaluator:
 def evaluator_for(loop: LoopConfig) -> Evaluator:
     """The Evaluator of a run's loop settings: ``eval_episodes`` envs of its task, env 0
     filming where the run captures video (``capture_video``)."""
-    make = functools.partial(make_env, loop.env, loop.env_kwargs)
-    filmed = functools.partial(make_filmed_env, loop.env, loop.env_kwargs)
+    make = functools.partial(make_env, loop.env, loop.env_kwargs, loop.wrappers)
+    filmed = functools.partial(make_filmed_env, loop.env, loop.env_kwargs, loop.wrappers)
     return Evaluator(
         make, loop.eval_episodes, loop.eval_max_steps, filmed if loop.capture_video else None
     )

@@ -52,7 +52,7 @@ def explore_alone(config: ExploreConfig, *, progress: bool = False) -> Explorati
     position is refused (ValueError) before the first step.
     """
     streams = Streams(config.seed)
-    env = make_env(config.env, config.env_kwargs)
+    env = make_env(config.env, config.env_kwargs, config.wrappers)
     try:
         low = np.asarray(env.action_space.low, dtype=np.float64)
         high = np.asarray(env.action_space.high, dtype=np.float64)

@@ -121,7 +121,7 @@ def restore_run(out: str | Path) -> RestoredRun:
     """
     run_dir = RunDirectory(out)
     config = TrainConfig.from_dict(run_dir.read_config())
-    env = make_env(config.loop.env, config.loop.env_kwargs)
+    env = make_env(config.loop.env, config.loop.env_kwargs, config.loop.wrappers)
     try:
         state = _restored(config, run_dir, env)
     finally:
@@ -170,7 +170,7 @@ def _restored(config: TrainConfig, run_dir: RunDirectory, env: Any) -> tuple[Run
 
 def _build_envs(config: TrainConfig) -> tuple[Any, Evaluator]:
     loop = config.loop
-    env = make_env(loop.env, loop.env_kwargs)
+    env = make_env(loop.env, loop.env_kwargs, loop.wrappers)
     try:
         evaluator = evaluator_for(loop)
     except BaseException:

@@ -295,6 +295,7 @@ class TrainingSession:
             self.run.learner,
             env_id=self.loop.env,
             env_kwargs=self.loop.env_kwargs,
+            wrappers=self.loop.wrappers,
             extra={"env_step": self.run.env_step, "eval_return": self.run.last_eval},
             observation_layout=observation_layout(self.runner.env),
         )
