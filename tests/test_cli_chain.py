@@ -51,3 +51,7 @@ def test_drawn_paths_break_at_restarts_but_not_at_held_steps():
     path = broken_at_jumps(np.concatenate([walk, held, restart]))
     breaks = np.flatnonzero(np.isnan(path[:, 0]))
     assert breaks.tolist() == [50]  # exactly one break, before the restart
+    # A MuJoCo ball pressed against a wall creeps by about 1e-7 a step: held all the same.
+    creep = held + 1e-7 * np.arange(30)[:, None]
+    path = broken_at_jumps(np.concatenate([walk, creep, restart]))
+    assert np.flatnonzero(np.isnan(path[:, 0])).tolist() == [50]

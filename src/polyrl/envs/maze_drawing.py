@@ -6,6 +6,8 @@ Maze coordinates (x to the right, y upwards, one unit a cell) map to pixels with
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 
 from polyrl.envs.maze_layout import MazeLayout
@@ -19,12 +21,31 @@ PATH_COLOR = (220, 60, 50)
 
 
 def maze_image(layout: MazeLayout, cell_pixels: int) -> np.ndarray:
-    """The maze alone: uint8 array (height·cell_pixels, width·cell_pixels, 3)."""
-    cells = np.empty((layout.height, layout.width, 3), dtype=np.uint8)
+    """The maze alone, its start and goal cells coloured: uint8 array
+    (height·cell_pixels, width·cell_pixels, 3)."""
+    marks = ((layout.start, START_COLOR), (layout.goal, GOAL_COLOR))
+    return walls_image(layout.walls, cell_pixels, marks)
+
+
+def walls_image(
+    walls: np.ndarray,
+    cell_pixels: int,
+    marks: Iterable[tuple[tuple[int, int], tuple[int, int, int]]] = (),
+) -> np.ndarray:
+    """A grid of walls alone: uint8 array (height·cell_pixels, width·cell_pixels, 3).
+
+    Args:
+        walls: bool array (width, height), ``walls[i, j]`` for the cell in column ``i``
+            from the left and row ``j`` from the bottom (``maze_layout``'s convention).
+        cell_pixels: pixels per cell side.
+        marks: (cell (i, j), colour) pairs, each cell painted in its colour.
+    """
+    height = walls.shape[1]
+    cells = np.empty((height, walls.shape[0], 3), dtype=np.uint8)
     cells[:] = FREE_COLOR
-    cells[layout.walls.T[::-1]] = WALL_COLOR  # (x, y) grid -> (row from top, column)
-    for (i, j), color in ((layout.start, START_COLOR), (layout.goal, GOAL_COLOR)):
-        cells[layout.height - 1 - j, i] = color
+    cells[walls.T[::-1]] = WALL_COLOR  # (x, y) grid -> (row from top, column)
+    for (i, j), color in marks:
+        cells[height - 1 - j, i] = color
     return np.repeat(np.repeat(cells, cell_pixels, axis=0), cell_pixels, axis=1)
 
 

@@ -31,12 +31,18 @@ def principal_plane(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def broken_at_jumps(points: np.ndarray, factor: float = 5.0) -> np.ndarray:
     """The (n, 2) path with NaN rows inserted where a step is ``factor`` times longer than
     the median of the steps that move at all: a restarted chain or a new episode is drawn
-    as separate pieces, not joined by lines across the picture. (Steps of zero, a point
-    held against a wall, would drag a plain median down.)"""
+    as separate pieces, not joined by lines across the picture.
+
+    Held steps, a point pinned against a wall, would drag a plain median down to nothing
+    and break the path at every real step: Maze2D's point moves not at all then, and
+    MuJoCo's PointMaze ball creeps by its soft contact, about 1e-7 m a step against real
+    steps of centimetres. So a step counts as moving only above a thousandth of the 90th
+    percentile step (a level that restarts, being rare, do not set)."""
     if len(points) < 3:
         return points
     steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    moving = steps[steps > 1e-12 * max(float(steps.max()), 1e-300)]
+    held = max(1e-3 * float(np.percentile(steps, 90)), 1e-12 * float(steps.max()))
+    moving = steps[steps > held]
     if moving.size == 0:
         return points
     jumps = np.flatnonzero(steps > factor * np.median(moving)) + 1

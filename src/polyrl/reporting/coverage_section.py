@@ -3,15 +3,19 @@
 Two measures, each stated with what it is:
 
 - state coverage under pure exploration (``polyrl.experiments.coverage_study``): each
-  strategy alone, equal steps, several seeds; in the maze, the free cells visited, and
+  strategy alone, equal steps, several seeds; in a maze (``envs.maze_map_of``: Maze2D,
+  gymnasium-robotics' PointMaze and AntMaze), the free cells of its grid visited, and
   everywhere the area of the small cells the 2-D position passed through;
-- in the maze, the training episodes that reached the goal, read from each run's
-  metrics.csv: an episode's return there is 1 if it reached the goal, else 0, so the sum
-  of training-episode returns counts them.
+- in a maze with a sparse reward, the goals reached in training, read from each run's
+  metrics.csv as the summed training-episode returns, which count what the maze's reward
+  counts (``MazeMap.reward_counts``): in Maze2D an episode earns 1 if it reached the
+  goal, which ends it, so the sum counts goal episodes; in gymnasium-robotics' mazes each
+  step at the goal earns 1 and the episode goes on, so the sum counts steps at the goal.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -21,16 +25,48 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
+from polyrl.envs import GOAL_EPISODES, GOAL_STEPS
 from polyrl.explore.trace import ExplorationTrace, visited_area
 from polyrl.reporting import figures
 from polyrl.reporting.action_maps import broken_at_jumps
 from polyrl.reporting.document import Document
-from polyrl.reporting.exploration_section import task_maze
+from polyrl.reporting.exploration_section import task_maze_map
 from polyrl.reporting.outputs import save, write_csv
 from polyrl.reporting.run_records import RunRecord
 from polyrl.reporting.style import method_styles
 
-AREA_CELL = 0.05  # side of an area cell, position units (0.05 maze cells)
+AREA_CELL = 0.05  # side of an area cell, position units (Maze2D's cells, else metres)
+
+
+@dataclass(frozen=True)
+class _GoalCount:
+    """How a maze's goal count is named and said, by what its summed reward counts."""
+
+    column: str  # the CSV column
+    header: str  # the table's column
+    counted: str  # what is counted, for the paragraph
+    none: str  # the paragraph when no run counted any
+    file: str  # the CSV's name after the task's slug
+
+
+_GOAL_COUNTS = {
+    GOAL_EPISODES: _GoalCount(
+        column="goal_episodes",
+        header="goal episodes",
+        counted="episodes that reached the goal (the only reward, 1 on reaching it, which "
+        "ends the episode)",
+        none="No training episode of any method reached the goal at this budget",
+        file="goal_episodes",
+    ),
+    GOAL_STEPS: _GoalCount(
+        column="goal_steps",
+        header="training steps at the goal",
+        counted="steps at the goal (the only reward, 1 on each step within 0.45 m of the "
+        "goal; the episode goes on, so this counts steps, not episodes)",
+        none="No training step of any method was at the goal at this budget",
+        file="goal_steps",
+    ),
+}
 
 
 def state_coverage_section(
@@ -38,14 +74,14 @@ def state_coverage_section(
 ) -> None:
     """The coverage heading, figures, table and CSV of ``traces`` (label -> per seed)."""
     slug = task.replace("/", "_")
-    maze = task_maze(task)
-    free = int((~maze.layout.walls).sum()) if maze is not None else None
+    maze = task_maze_map(task)
+    free = maze.free_cells if maze is not None else None
     rows, measure = [], {}
     for label, per_seed in traces.items():
         values = []
         for seed, trace in enumerate(per_seed):
             area = visited_area(trace.positions, AREA_CELL)
-            cells = _free_cells_visited(trace.positions) if maze is not None else None
+            cells = maze.free_cells_visited(trace.positions) if maze is not None else None
             rows.append([label, seed, steps, cells, free, area])
             values.append(cells if maze is not None else area)
         measure[label] = values
@@ -66,10 +102,7 @@ def state_coverage_section(
     first = {label: per_seed[0].positions for label, per_seed in traces.items()}
     paths = f"{slug}_exploration_paths.png"
     if maze is not None:
-        images = {
-            k: maze.render_trajectory(broken_at_jumps(xy), show_point=False)
-            for k, xy in first.items()
-        }
+        images = {k: maze.picture(broken_at_jumps(xy)) for k, xy in first.items()}
         save(figures.pictures(f"{task}: paths under pure exploration, seed 0", images), out / paths)
     else:
         save(
@@ -98,61 +131,52 @@ def state_coverage_section(
 def goal_episodes_section(
     doc: Document, out: Path, task: str, methods: dict[str, list[RunRecord]]
 ) -> None:
-    """In the maze: training episodes that reached the goal, per method (label -> runs)."""
-    if task_maze(task) is None:
+    """In a maze with a sparse reward: the goals reached in training, per method (label ->
+    runs), counted in what its reward counts (goal episodes, or steps at the goal)."""
+    maze = task_maze_map(task)
+    if maze is None or maze.reward_counts is None:
         return
+    words = _GOAL_COUNTS[maze.reward_counts]
     slug = task.replace("/", "_")
     rows, table = [], []
     for label, runs in sorted(methods.items()):
-        # The maze rewards 1 for the goal and nothing else: an episode's return is
-        # whether it reached the goal, so their sum counts the goal episodes.
-        counts = [(r.training_episodes, _goal_count(r)) for r in runs]
+        counts = [(r.training_episodes, _summed_reward(r)) for r in runs]
         for r, (episodes, reached) in zip(runs, counts, strict=True):
             rows.append([label, r.seed, episodes, reached])
         found = sum(1 for _, reached in counts if reached > 0)
         total = sum(reached for _, reached in counts)
         table.append([label, str(len(runs)), str(total), f"{found} of {len(runs)}"])
-    write_csv(
-        out / f"{slug}_goal_episodes.csv", ["method", "seed", "episodes", "goal_episodes"], rows
-    )
+    csv_name = f"{slug}_{words.file}.csv"
+    write_csv(out / csv_name, ["method", "seed", "episodes", words.column], rows)
     doc.paragraph(
-        f"{task}, during training: episodes that reached the goal (the only reward), summed "
-        "over seeds, and the runs in which any did. A learner can only learn the way to "
-        "the goal from runs that found it."
+        f"{task}, during training: {words.counted}, summed over seeds, and the runs in "
+        "which any did. A learner can only learn the way to the goal from runs that "
+        "found it."
     )
-    doc.table(
-        ["method", "seeds", "goal episodes", "runs that found the goal"],
-        table,
-        f"{slug}_goal_episodes.csv",
-    )
+    doc.table(["method", "seeds", words.header, "runs that found the goal"], table, csv_name)
     finals = [r.final_return for runs in methods.values() for r in runs]
     if all(row[2] == "0" for row in table):
         doc.paragraph(
-            "No training episode of any method reached the goal at this budget: no "
-            "learner had a reward to learn from, so the returns below compare nothing "
-            "learned."
+            f"{words.none}: no learner had a reward to learn from, so the returns below "
+            "compare nothing learned."
         )
     elif all(value == 0 for value in finals):
-        found = ", ".join(f"{row[0]} ({row[2]})" for row in table if row[2] != "0")
+        found = ", ".join(f"{row[0]} ({row[2]} {words.header})" for row in table if row[2] != "0")
         doc.paragraph(
-            f"Training episodes found the goal only in {found}, and no learned policy "
-            "reaches it at the last evaluation: every final return is 0, so the returns "
-            "below tie at zero and do not tell the methods apart at this budget."
+            f"Training found the goal only in {found}, and no learned policy reaches it "
+            "at the last evaluation: every final return is 0, so the returns below tie at "
+            "zero and do not tell the methods apart at this budget."
         )
 
 
 def coverage_measure(task: str, positions: np.ndarray) -> tuple[float, str]:
     """The coverage of ``positions`` (T, 2) on ``task`` and its unit: the free cells visited
-    in the maze, else the area of the AREA_CELL-side cells the position passed through."""
-    maze = task_maze(task)
+    in a maze, else the area of the AREA_CELL-side cells the position passed through."""
+    maze = task_maze_map(task)
     if maze is not None:
-        free = int((~maze.layout.walls).sum())
-        return float(_free_cells_visited(positions)), f"free cells visited (of {free})"
+        visited = maze.free_cells_visited(positions)
+        return float(visited), f"free cells visited (of {maze.free_cells})"
     return float(visited_area(positions, AREA_CELL)), f"area visited ({AREA_CELL:g}-side cells)"
-
-
-def _free_cells_visited(positions: np.ndarray) -> int:
-    return int(np.unique(np.floor(positions).astype(np.int64), axis=0).shape[0])
 
 
 def _spread(values: list[float]) -> str:
@@ -185,8 +209,9 @@ def _coverage_statements(measure: dict[str, list[float]], unit: str) -> list[str
     return notes
 
 
-def _goal_count(run: RunRecord) -> int:
-    """The training episodes of a maze run that reached the goal."""
+def _summed_reward(run: RunRecord) -> int:
+    """The reward a maze run earned over its ended training episodes (mean return times
+    their number), each unit a goal reached (``MazeMap.reward_counts`` says which)."""
     if not run.training_episodes:
         return 0
     return round(run.training_return * run.training_episodes)

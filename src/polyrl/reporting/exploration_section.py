@@ -3,12 +3,14 @@ diagnostics, for runs that recorded their exploration (exploration.npz)."""
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
 
 from polyrl.chain.time_scale import chain_time_scale
 from polyrl.diagnostics import persistence_length_from_correlation
+from polyrl.envs import MazeMap, maze_map_of
 from polyrl.reporting import figures
 from polyrl.reporting.action_maps import broken_at_jumps
 from polyrl.reporting.document import Document
@@ -47,12 +49,9 @@ def exploration_figures(doc: Document, task: str, slug: str, methods: dict, out:
             chain_section(doc, task, slug, label, run, data, out)
     if positions:
         name = f"{slug}_state_coverage.png"
-        maze = task_maze(task)
+        maze = task_maze_map(task)
         if maze is not None:
-            images = {
-                k: maze.render_trajectory(broken_at_jumps(xy), show_point=False)
-                for k, xy in positions.items()
-            }
+            images = {k: maze.picture(broken_at_jumps(xy)) for k, xy in positions.items()}
             fig = figures.pictures(f"{task}: exploration paths in the maze", images)
         else:
             axes = ("x (m)", "height z (m)") if _planar(task) else ("x (m)", "y (m)")
@@ -170,18 +169,15 @@ def _episode_steps(task: str) -> int:
         return 1000
 
 
-def task_maze(task: str):
-    """The task's maze env, for its picture, or None for other tasks."""
-    import gymnasium
+@functools.cache
+def task_maze_map(task: str) -> MazeMap | None:
+    """The task's maze grid (``envs.maze_map_of``), or None for a task that is no maze.
 
-    from polyrl import envs
-    from polyrl.envs.maze import Maze2DEnv
-
-    try:
-        env = envs.make(task).unwrapped
-    except gymnasium.error.Error:
-        return None
-    return env if isinstance(env, Maze2DEnv) else None
+    Cached: a report asks once per section and per coverage run, and each answer would
+    otherwise make (and for the robotics mazes compile) the env again; the grid is
+    read-only.
+    """
+    return maze_map_of(task)
 
 
 def _planar(task: str) -> bool:

@@ -149,7 +149,8 @@ def pictures(title: str, images: dict[str, np.ndarray]) -> Figure:
         ax.imshow(image)
         ax.set_title(label)
         ax.set_axis_off()
-    fig.suptitle(title)
+    # Wrapped: one picture of a long task id (gymnasium_robotics:...) is narrower than it.
+    fig.suptitle(title, wrap=True)
     fig.tight_layout()
     return fig
 

@@ -2,7 +2,7 @@
 figures a reader of it wants before the per-task sections (``StudyPage``).
 
 A benchmark suite's page (``suite_page``) names the suite, its budget and the command
-that ran it, opens with the maze's goal episodes where the suite runs there, and gives
+that ran it, opens with the goals reached in training in each maze it runs, and gives
 each run the command that trains it again.
 """
 
@@ -28,8 +28,9 @@ class StudyPage:
 
     Attributes:
         paragraph: what the study is and how it was run.
-        goal_tasks: the tasks whose training episodes that reached the goal are counted
-            first (the maze's; other tasks have no goal and are passed over).
+        goal_tasks: the tasks whose goals reached in training are counted first (the
+            mazes', in goal episodes or steps at the goal; other tasks have no goal and
+            are passed over).
         coverage_first: the state coverage of each strategy alone (the study's coverage
             runs) comes next, before the learning.
         commands: run directory name -> the command that trains that run again (runs.csv).
