@@ -7,7 +7,9 @@ import re
 import pytest
 
 from polyrl.cli.main import main
+from polyrl.envs.registration import MAZE_ID
 from polyrl.experiments.store import SweepStore
+from polyrl.experiments.suites import load_suite
 
 
 @pytest.mark.slow
@@ -53,13 +55,19 @@ def test_unknown_suite_or_budget_is_refused_in_one_line_and_writes_nothing(tmp_p
 @pytest.mark.slow
 def test_a_tiny_navigation_study_completes_reports_and_resumes(tmp_path, capsys):
     out = tmp_path / "study"
-    # 1500 steps: past learning_starts (1000), so that SAC trains and is compared.
+    # The suite's own maze alone (its 7 methods), with each strategy's coverage runs; 1500
+    # steps: past learning_starts (1000), so that SAC trains and is compared.
+    maze = [r.name for r in load_suite("navigation", seeds=1).runs if r.config.loop.env == MAZE_ID]
     argv = ["benchmark", "navigation", "--seeds", "1", "--steps", "1500", "--out", str(out)]
+    argv += ["--only", *maze]
     assert main([*argv, "--workers", "2", "--no-progress"]) == 0
     printed = capsys.readouterr().out
-    assert "7 runs in" in printed and "7 completed, 0 failed" in printed
+    # 7 training runs and 15 coverage runs (5 strategies alone x 3 seeds; SAC's warm-ups
+    # are not measured alone).
+    assert "7 runs on 1 task(s)" in printed and "22 completed, 0 failed" in printed
     states = {s.name: s.state for s in SweepStore(out).states()}
-    assert len(states) == 7 and set(states.values()) == {"completed"}
+    training = {k: v for k, v in states.items() if not k.startswith("coverage__")}
+    assert len(training) == 7 and set(states.values()) == {"completed"}
     md = (out / "report" / "report.md").read_text()
     assert md.index("Benchmark suite navigation") < md.index("## polyrl/Maze2D-v0")
     assert "polyrl benchmark navigation --budget small --seeds 1 --steps 1500" in md
@@ -67,9 +75,11 @@ def test_a_tiny_navigation_study_completes_reports_and_resumes(tmp_path, capsys)
     assert goal[0] == "method,seed,episodes,goal_episodes" and len(goal) == 1 + 7
     # SAC with the PolyRL warm-up is a PolyRL form, compared with SAC's uniform warm-up.
     assert "| warmup + sac (strategy=polyrl-2021) | warmup + sac (strategy=uniform) |" in md
+    # Each strategy alone on the maze ([coverage]): its free cells visited, from the layout.
+    assert "free cells visited (of 32)" in md
     # The same command again trains nothing and reports again.
     assert main([*argv, "--workers", "2", "--no-progress"]) == 0
-    assert "(7 skipped as already done)" in capsys.readouterr().out
+    assert "(22 skipped as already done)" in capsys.readouterr().out
 
 
 @pytest.mark.slow

@@ -27,7 +27,11 @@ TASKS = {
         "polyrl/SparseAnt-v0",
         "polyrl/SparseSwimmer-v0",
     },
-    "navigation": {"polyrl/Maze2D-v0"},
+    "navigation": {
+        "polyrl/Maze2D-v0",
+        "gymnasium_robotics:PointMaze_UMaze-v3",
+        "gymnasium_robotics:PointMaze_Medium-v3",
+    },
 }
 
 
@@ -83,7 +87,7 @@ def test_budgets_size_every_run_alike_and_paper_keeps_the_paper_numbers():
 
 def test_seeds_and_steps_overrides_replace_the_budgets():
     suite = load_suite("navigation", "small", seeds=2, steps=1500)
-    assert suite.seeds == 2 and len(suite.runs) == 7 * 2
+    assert suite.seeds == 2 and len(suite.runs) == 7 * 3 * 2  # 7 methods, 3 mazes
     assert {r.config.loop.steps for r in suite.runs} == {1500}
     assert {r.config.loop.eval_every for r in suite.runs} == {10_000}  # the budget's own
 

@@ -15,6 +15,7 @@ from polyrl.envs import GOAL_EPISODES, GOAL_STEPS, MazeMap, make, maze_map_of
 from polyrl.envs.maze_drawing import GOAL_COLOR, PATH_COLOR, START_COLOR, WALL_COLOR
 
 UMAZE = "gymnasium_robotics:PointMaze_UMaze-v3"
+UMAZE_FILES = "gymnasium_robotics_PointMaze_UMaze-v3"  # the id in file names: no colon
 MEDIUM = "gymnasium_robotics:PointMaze_Medium-v3"
 ANT_UMAZE = "gymnasium_robotics:AntMaze_UMaze-v5"
 
@@ -217,14 +218,14 @@ def test_a_point_maze_s_goal_count_is_of_steps_at_the_goal(tmp_path):
     runs = _runs(UMAZE, {"gaussian + ddpg": [(5, 2.4), (5, 0.0)], "pink + ddpg": [(5, 0.0)]})
     doc = Document("t")
     goal_episodes_section(doc, tmp_path, UMAZE, runs)
-    rows = _read(tmp_path / f"{UMAZE}_goal_steps.csv")
+    rows = _read(tmp_path / f"{UMAZE_FILES}_goal_steps.csv")
     assert rows == [
         ["method", "seed", "episodes", "goal_steps"],
         ["gaussian + ddpg", "0", "5", "12"],
         ["gaussian + ddpg", "1", "5", "0"],
         ["pink + ddpg", "0", "5", "0"],
     ]
-    assert not (tmp_path / f"{UMAZE}_goal_episodes.csv").exists()
+    assert not (tmp_path / f"{UMAZE_FILES}_goal_episodes.csv").exists()
     md = doc.markdown(tmp_path)
     assert "| method | seeds | training steps at the goal | runs that found the goal |" in md
     assert "| gaussian + ddpg | 2 | 12 | 1 of 2 |" in md
@@ -276,11 +277,13 @@ def test_a_point_maze_s_coverage_is_free_cells_of_its_map_with_a_picture(tmp_pat
     assert coverage_measure(UMAZE, positions) == (float(visited), "free cells visited (of 7)")
     doc = Document("t")
     state_coverage_section(doc, tmp_path, UMAZE, {"gaussian": [trace]}, 300)
-    text = (tmp_path / f"{UMAZE}_state_coverage.csv").read_text()
+    text = (tmp_path / f"{UMAZE_FILES}_state_coverage.csv").read_text()
     (row,) = list(csv.DictReader(text.splitlines()))
     assert (row["free_cells_visited"], row["free_cells"]) == (str(visited), "7")
     assert "free cells visited (of 7)" in doc.markdown(tmp_path)
-    picture = np.asarray(Image.open(tmp_path / f"{UMAZE}_exploration_paths.png").convert("RGB"))
+    picture = np.asarray(
+        Image.open(tmp_path / f"{UMAZE_FILES}_exploration_paths.png").convert("RGB")
+    )
     red = (picture[..., 0] > 150) & (picture[..., 1] < 110) & (picture[..., 2] < 110)
     assert red.sum() > 20  # the path, drawn over the maze's grey and white
 
@@ -304,15 +307,15 @@ def test_a_real_point_maze_run_reports_steps_at_the_goal_and_its_path_in_the_maz
     build_report([run], out, study=StudyPage("A PointMaze run.", goal_tasks=[UMAZE]))
     (record,) = load_runs([run])[0]
     steps = round(record.training_return * record.training_episodes)
-    assert _read(out / f"{UMAZE}_goal_steps.csv") == [
+    assert _read(out / f"{UMAZE_FILES}_goal_steps.csv") == [
         ["method", "seed", "episodes", "goal_steps"],
         ["polyrl + ddpg", "0", str(record.training_episodes), str(steps)],
     ]
-    assert not (out / f"{UMAZE}_goal_episodes.csv").exists()
+    assert not (out / f"{UMAZE_FILES}_goal_episodes.csv").exists()
     md = (out / "report.md").read_text()
     assert "| method | seeds | training steps at the goal | runs that found the goal |" in md
     # The exploration phases' path, drawn in red on the map: it moves, and is not broken
     # at every step where the ball creeps along a wall.
-    picture = np.asarray(Image.open(out / f"{UMAZE}_state_coverage.png").convert("RGB"))
+    picture = np.asarray(Image.open(out / f"{UMAZE_FILES}_state_coverage.png").convert("RGB"))
     red = (picture[..., 0] > 150) & (picture[..., 1] < 110) & (picture[..., 2] < 110)
     assert red.sum() > 100

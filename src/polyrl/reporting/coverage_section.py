@@ -31,7 +31,7 @@ from polyrl.reporting import figures
 from polyrl.reporting.action_maps import broken_at_jumps
 from polyrl.reporting.document import Document
 from polyrl.reporting.exploration_section import task_maze_map
-from polyrl.reporting.outputs import save, write_csv
+from polyrl.reporting.outputs import save, task_slug, write_csv
 from polyrl.reporting.run_records import RunRecord
 from polyrl.reporting.style import method_styles
 
@@ -73,7 +73,7 @@ def state_coverage_section(
     doc: Document, out: Path, task: str, traces: dict[str, list[ExplorationTrace]], steps: int
 ) -> None:
     """The coverage heading, figures, table and CSV of ``traces`` (label -> per seed)."""
-    slug = task.replace("/", "_")
+    slug = task_slug(task)
     maze = task_maze_map(task)
     free = maze.free_cells if maze is not None else None
     rows, measure = [], {}
@@ -137,7 +137,7 @@ def goal_episodes_section(
     if maze is None or maze.reward_counts is None:
         return
     words = _GOAL_COUNTS[maze.reward_counts]
-    slug = task.replace("/", "_")
+    slug = task_slug(task)
     rows, table = [], []
     for label, runs in sorted(methods.items()):
         counts = [(r.training_episodes, _summed_reward(r)) for r in runs]

@@ -16,6 +16,13 @@ def slugify(label: str) -> str:
     return label.replace(" + ", "-").replace(" ", "_").replace("/", "_")
 
 
+def task_slug(task: str) -> str:
+    """A task id as a file-name part: ``polyrl/Maze2D-v0`` -> ``polyrl_Maze2D-v0``, and a
+    ``module:id`` one without its colon, which a Markdown link would read as a URL scheme
+    (and Windows refuses in a file name)."""
+    return task.replace("/", "_").replace(":", "_")
+
+
 def save(fig, path: Path) -> None:
     """Write ``fig`` to ``path`` and free it."""
     atomic.save_figure(path, fig)

@@ -29,7 +29,7 @@ from polyrl.reporting.coverage_section import coverage_measure
 from polyrl.reporting.document import Document
 from polyrl.reporting.exploration_runs import ExplorationRecord, params_key
 from polyrl.reporting.methods import setting_items
-from polyrl.reporting.outputs import save, write_csv
+from polyrl.reporting.outputs import save, task_slug, write_csv
 from polyrl.reporting.run_records import RunRecord
 from polyrl.reporting.statistics import mean_band
 from polyrl.reporting.style import COLOURS
@@ -204,7 +204,7 @@ def sensitivity_section(
     )  # fmt: skip
     for task in sorted({c.task for c in curves}):
         mine = [c for c in curves if c.task == task]
-        slug = task.replace("/", "_")
+        slug = task_slug(task)
         unit = (coverage_unit or {}).get(task)
         fig = _figure(task, mine, unit)
         save(fig, out / f"{slug}_sensitivity.png")

@@ -50,7 +50,13 @@ def suite_page(suite: SuiteRuns, commands: dict[str, str], steps: int | None) ->
         f"Benchmark suite {suite.name}: {suite.description}. Budget {suite.budget}{budget}; "
         f"{suite.seeds} seed(s) per cell. Command: `{shlex.join(study_command(suite, steps))}`."
     )
-    return StudyPage(paragraph, goal_tasks=list(suite.envs), commands=commands)
+    # A suite with a [coverage] table opens with each strategy alone on each task.
+    return StudyPage(
+        paragraph,
+        goal_tasks=list(suite.envs),
+        coverage_first=suite.coverage_steps > 0,
+        commands=commands,
+    )
 
 
 def write_opening(

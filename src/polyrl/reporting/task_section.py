@@ -18,7 +18,7 @@ from polyrl.reporting.accounting_section import accounting_table
 from polyrl.reporting.document import Document
 from polyrl.reporting.exploration_section import exploration_figures
 from polyrl.reporting.methods import group_by_method, is_polyrl
-from polyrl.reporting.outputs import save, write_csv
+from polyrl.reporting.outputs import save, task_slug, write_csv
 from polyrl.reporting.run_records import RunRecord
 from polyrl.reporting.statistics import (
     Aggregate,
@@ -31,7 +31,7 @@ from polyrl.reporting.statistics import (
 def task_section(doc: Document, task: str, runs: list[RunRecord], out: Path) -> None:
     """Add the section of ``task`` (every run of it in ``runs``) to ``doc``; its figures
     and CSVs into ``out``."""
-    slug = task.replace("/", "_")
+    slug = task_slug(task)
     doc.heading(task)
     methods = group_by_method(runs)
     compared = {label: [r for r in rs if not r.idle] for label, rs in methods.items()}
