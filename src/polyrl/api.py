@@ -81,8 +81,9 @@ def train(
             tags; None: as ``config``'s ``[track]`` table says, else not); wandb's
             ``WANDB_MODE=offline`` needs no account.
         **settings: any setting of ``polyrl train`` (``explorer``, ``agent``, ``steps``,
-            ``seed``, ``env_kwargs`` (a dict of the task's keyword arguments), learner
-            and strategy settings, ...).
+            ``seed``, ``env_kwargs`` (a dict of the task's keyword arguments),
+            ``wrappers`` (a list of ``{"name": "module:Class", "kwargs": {...}}``, applied
+            in order), learner and strategy settings, ...).
 
     Raises:
         ValueError: for any bad setting, before anything is written.
