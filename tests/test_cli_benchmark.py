@@ -9,7 +9,6 @@ import pytest
 from polyrl.cli.main import main
 from polyrl.envs.registration import MAZE_ID
 from polyrl.experiments.store import SweepStore
-from polyrl.experiments.suites import load_suite
 
 
 @pytest.mark.slow
@@ -55,11 +54,10 @@ def test_unknown_suite_or_budget_is_refused_in_one_line_and_writes_nothing(tmp_p
 @pytest.mark.slow
 def test_a_tiny_navigation_study_completes_reports_and_resumes(tmp_path, capsys):
     out = tmp_path / "study"
-    # The suite's own maze alone (its 7 methods), with each strategy's coverage runs; 1500
-    # steps: past learning_starts (1000), so that SAC trains and is compared.
-    maze = [r.name for r in load_suite("navigation", seeds=1).runs if r.config.loop.env == MAZE_ID]
-    argv = ["benchmark", "navigation", "--seeds", "1", "--steps", "1500", "--out", str(out)]
-    argv += ["--only", *maze]
+    # The suite's own maze alone (--task: its 7 methods), with each strategy's coverage
+    # runs; 1500 steps: past learning_starts (1000), so that SAC trains and is compared.
+    argv = ["benchmark", "navigation", "--task", MAZE_ID, "--seeds", "1", "--steps", "1500"]
+    argv += ["--out", str(out)]
     assert main([*argv, "--workers", "2", "--no-progress"]) == 0
     printed = capsys.readouterr().out
     # 7 training runs and 15 coverage runs (5 strategies alone x 3 seeds; SAC's warm-ups
@@ -70,7 +68,9 @@ def test_a_tiny_navigation_study_completes_reports_and_resumes(tmp_path, capsys)
     assert len(training) == 7 and set(states.values()) == {"completed"}
     md = (out / "report" / "report.md").read_text()
     assert md.index("Benchmark suite navigation") < md.index("## polyrl/Maze2D-v0")
-    assert "polyrl benchmark navigation --budget small --seeds 1 --steps 1500" in md
+    command = "polyrl benchmark navigation --budget small --task polyrl/Maze2D-v0 --seeds 1"
+    assert command + " --steps 1500" in md
+    assert "PointMaze" not in md.split("Command:")[1]  # the other mazes' runs are not its
     goal = (out / "report" / "polyrl_Maze2D-v0_goal_episodes.csv").read_text().splitlines()
     assert goal[0] == "method,seed,episodes,goal_episodes" and len(goal) == 1 + 7
     # SAC with the PolyRL warm-up is a PolyRL form, compared with SAC's uniform warm-up.

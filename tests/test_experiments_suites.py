@@ -292,3 +292,28 @@ def test_the_three_suites_state_the_tuned_values_once():
         if r.config.loop.explorer == "gaussian"
     }
     assert gaussian == {0.4}
+
+
+def test_a_suite_s_tasks_can_be_chosen_and_an_unknown_one_is_refused():
+    from polyrl.experiments.study import study_command, study_run_names
+    from polyrl.experiments.suites import select_tasks
+
+    medium = "gymnasium_robotics:PointMaze_Medium-v3"
+    suite = select_tasks(load_suite("navigation", "small"), [medium])
+    assert suite.envs == [medium] and {r.config.loop.env for r in suite.runs} == {medium}
+    assert len(suite.runs) == 7 * 5
+    assert study_command(suite, None)[5:7] == ["--task", medium]
+    # Its study directory holds its 35 runs and 15 coverage runs (5 strategies x 3 seeds).
+    names = study_run_names(suite)
+    assert len(names) == 35 + 15 and all("PointMaze_Medium" in n for n in names)
+    with pytest.raises(ValueError, match=r"unknown task .*did you mean 'gymnasium_robotics:Po"):
+        select_tasks(load_suite("navigation", "small"), ["gymnasium_robotics:PointMaze_Medim-v3"])
+
+
+def test_benchmark_refuses_an_unknown_task_before_anything_is_written(tmp_path, capsys):
+    from polyrl.cli.main import main
+
+    out = tmp_path / "study"
+    assert main(["benchmark", "navigation", "--task", "polyrl/Maze3D-v0", "--out", str(out)]) == 2
+    assert "did you mean 'polyrl/Maze2D-v0'" in capsys.readouterr().err
+    assert not out.exists()

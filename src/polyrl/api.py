@@ -193,6 +193,7 @@ def benchmark(
     seeds: int | None = None,
     steps: int | None = None,
     only: list[str] | None = None,
+    tasks: list[str] | None = None,
     settings: Sequence[str | os.PathLike] = (),
     out: str | os.PathLike | None = None,
     backend: str = "local",
@@ -205,20 +206,24 @@ def benchmark(
     """Run the benchmark suite ``suite`` at ``budget`` (``polyrl benchmark``) into ``out``
     (default ``studies/SUITE-BUDGET``), then write its report into ``out/report``.
 
-    ``seeds`` and ``steps`` replace the budget's; ``only`` trains those runs of the suite
-    alone (the names its runs.csv lists); ``settings`` are settings files laid over the
-    budget's tuned values (a tune's ``chosen.toml``, ``polyrl.tune``). Rerunning skips
-    what is done and resumes what was interrupted; the report is written again from every
-    run in ``out``.
+    ``seeds`` and ``steps`` replace the budget's; ``tasks`` keeps the suite's runs on those
+    tasks alone, and its report reads those runs alone (``--task``); ``only`` trains those
+    runs of the suite alone (the names its runs.csv lists); ``settings`` are settings
+    files laid over the budget's tuned values (a tune's ``chosen.toml``, ``polyrl.tune``).
+    Rerunning skips what is done and resumes what was interrupted; the report is written
+    again from every run in ``out``.
     """
     from polyrl.experiments.runner import Execution
-    from polyrl.experiments.study import reproduce_commands, run_suite_study
-    from polyrl.experiments.suites import load_suite, select_runs
+    from polyrl.experiments.store import SweepStore
+    from polyrl.experiments.study import reproduce_commands, run_suite_study, study_run_names
+    from polyrl.experiments.suites import load_suite, select_runs, select_tasks
 
     execution = Execution(backend, workers, threads, address, retry_failed, progress)
     whole = load_suite(
         suite, budget, seeds=seeds, steps=steps, settings=[Path(f) for f in settings]
     )
+    if tasks:
+        whole = select_tasks(whole, tasks)
     chosen = whole if only is None else select_runs(whole, only)
     default_out = Path("studies") / f"{whole.name}-{whole.budget}"
     where = require_output_dir("out", default_out if out is None else out)
@@ -229,7 +234,12 @@ def benchmark(
     from polyrl.reporting.study_page import suite_page
 
     page = suite_page(chosen, reproduce_commands(whole, steps), steps)
-    return StudyResult(where, summary, build_report([where], where / "report", study=page))
+    # A study of some of the suite's tasks reports on their runs alone, though the study
+    # directory may hold the others' too.
+    store = SweepStore(where)
+    paths = [store.run_path(n) for n in study_run_names(whole)] if tasks else [where]
+    paths = [p for p in paths if p.exists()]
+    return StudyResult(where, summary, build_report(paths, where / "report", study=page))
 
 
 def tune(

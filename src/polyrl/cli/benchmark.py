@@ -19,7 +19,13 @@ from polyrl.checks import require_output_dir
 from polyrl.cli.sweep import add_backend_arguments, check_backend_arguments, print_summary
 from polyrl.experiments.estimate import MEASURE_STEPS, Estimate, estimate_wall_time
 from polyrl.experiments.store import SweepStore
-from polyrl.experiments.suites import SuiteRuns, load_suite, select_runs, suite_names
+from polyrl.experiments.suites import (
+    SuiteRuns,
+    load_suite,
+    select_runs,
+    select_tasks,
+    suite_names,
+)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -47,6 +53,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="study directory (default: studies/SUITE-BUDGET)",
     )
     p.add_argument(
+        "--task",
+        dest="tasks",
+        action="append",
+        metavar="ENV",
+        default=None,
+        help="study only the suite's runs on this task, and report on them alone; repeatable",
+    )
+    p.add_argument(
         "--only",
         nargs="+",
         metavar="RUN",
@@ -68,15 +82,15 @@ def run(args: argparse.Namespace) -> int:
         return _dry_run(args)
     from polyrl.api import benchmark
 
-    whole = load_suite(
+    whole = _chosen_tasks(args, load_suite(
         args.suite, args.budget, seeds=args.seeds, steps=args.steps, settings=args.settings or ()
-    )
+    ))  # fmt: skip
     print(_describe(whole if args.only is None else select_runs(whole, args.only)), flush=True)
     study = benchmark(
         args.suite, budget=args.budget, seeds=args.seeds, steps=args.steps, only=args.only,
-        settings=args.settings or (), out=args.out, backend=args.backend, workers=args.workers,
-        threads=args.threads, address=args.address, retry_failed=args.retry_failed,
-        progress=args.progress,
+        tasks=args.tasks, settings=args.settings or (), out=args.out, backend=args.backend,
+        workers=args.workers, threads=args.threads, address=args.address,
+        retry_failed=args.retry_failed, progress=args.progress,
     )  # fmt: skip
     print_summary(study.summary, study.path)
     if study.report is None:
@@ -89,9 +103,9 @@ def run(args: argparse.Namespace) -> int:
 def _dry_run(args: argparse.Namespace) -> int:
     """List the runs and estimate the study's wall time from short runs timed now."""
     workers = (os.cpu_count() or 1) if args.workers is None else args.workers
-    whole = load_suite(
+    whole = _chosen_tasks(args, load_suite(
         args.suite, args.budget, seeds=args.seeds, steps=args.steps, settings=args.settings or ()
-    )
+    ))  # fmt: skip
     suite = whole if args.only is None else select_runs(whole, args.only)
     default_out = Path("studies") / f"{suite.name}-{suite.budget}"
     out = require_output_dir("--out", default_out if args.out is None else args.out)
@@ -104,6 +118,10 @@ def _dry_run(args: argparse.Namespace) -> int:
         return 1
     _print_estimate(estimate, args.backend)
     return 0
+
+
+def _chosen_tasks(args: argparse.Namespace, suite: SuiteRuns) -> SuiteRuns:
+    return suite if not args.tasks else select_tasks(suite, args.tasks)
 
 
 def _describe(suite: SuiteRuns) -> str:

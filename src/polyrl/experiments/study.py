@@ -61,6 +61,13 @@ def run_study(
     return run_grid(out, points, source, execution)
 
 
+def study_run_names(suite: SuiteRuns) -> list[str]:
+    """The names of the study's runs in its directory: the suite's, then its coverage
+    runs'."""
+    coverage = coverage_points(suite.runs, suite.coverage_steps, suite.coverage_seeds)
+    return [p.name for p in (*suite.runs, *coverage)]
+
+
 def run_suite_study(suite: SuiteRuns, out: Path, execution: Execution) -> SweepSummary:
     """``run_study`` of a benchmark suite at its budget, its ``[coverage]`` table's runs
     included."""
@@ -71,6 +78,7 @@ def run_suite_study(suite: SuiteRuns, out: Path, execution: Execution) -> SweepS
 def study_command(suite: SuiteRuns, steps: int | None) -> list[str]:
     """The command line of the study of ``suite`` (without --only and --out)."""
     command = ["polyrl", "benchmark", suite.name, "--budget", suite.budget]
+    command += [arg for task in suite.tasks for arg in ("--task", task)]
     command += [arg for file in suite.settings for arg in ("--settings", str(file))]
     return [*command, "--seeds", str(suite.seeds), *(["--steps", str(steps)] if steps else [])]
 

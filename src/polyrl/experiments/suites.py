@@ -73,6 +73,8 @@ class SuiteRuns:
         coverage_steps, coverage_seeds: the [coverage] table (0 steps: none), for the
             report's measure of each strategy alone.
         settings: the settings files given beside the budget's own (``load_suite``).
+        tasks: the tasks ``select_tasks`` kept, where it was asked (``--task``); empty:
+            the suite's every task.
     """
 
     name: str
@@ -87,6 +89,7 @@ class SuiteRuns:
     coverage_steps: int = 0
     coverage_seeds: int = 0
     settings: tuple[Path, ...] = ()  # settings files laid over the budget's (``load_suite``)
+    tasks: tuple[str, ...] = ()
 
 
 def suite_names() -> list[str]:
@@ -193,6 +196,22 @@ def load_suite(
         ),
         settings=tuple(Path(f) for f in settings),
     )
+
+
+def select_tasks(suite: SuiteRuns, tasks: list[str]) -> SuiteRuns:
+    """``suite`` with only the runs on ``tasks`` (a study of some of its tasks).
+
+    Raises:
+        ValueError: naming the first task the suite does not run, with the closest ones.
+    """
+    for task in tasks:
+        if task not in suite.envs:
+            raise ValueError(
+                f"suite {suite.name!r}: " + unknown_name_message("task", task, suite.envs)
+            )
+    kept = tuple(e for e in suite.envs if e in tasks)  # in the suite's order
+    runs = [r for r in suite.runs if r.config.loop.env in kept]
+    return replace(suite, runs=runs, envs=list(kept), tasks=kept)
 
 
 def select_runs(suite: SuiteRuns, names: list[str]) -> SuiteRuns:
