@@ -98,7 +98,7 @@ def test_a_row_of_runs_csv_trains_the_same_run_again(tmp_path, capsys, monkeypat
     out = tmp_path / "study"
     argv = ["benchmark", "navigation", "--seeds", "2", "--steps", "1200", "--only", name]
     assert main([*argv, "--out", str(out), "--workers", "1", "--no-progress"]) == 0
-    assert "1 runs in" in capsys.readouterr().out
+    assert "1 runs on 1 task(s)" in capsys.readouterr().out  # and its strategy's coverage runs
     (row,) = list(csv.DictReader((out / "report" / "runs.csv").read_text().splitlines()))
     assert row["run"] == name and row["seed"] == "1"
     assert row["command"] == (

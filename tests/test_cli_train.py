@@ -154,8 +154,10 @@ def test_help_lists_every_setting_with_its_default(capsys) -> None:
     text = " ".join(capsys.readouterr().out.split())
     flags = [f.name for f in dataclasses.fields(LoopConfig)]
     flags += [name for agent in learner_names() for name in agent_fields(agent)]
+    flags = [{"wrappers": "wrapper"}.get(f, f) for f in flags]  # one --wrapper each
     for flag in flags:
         assert f"--{flag.replace('_', '-')}" in text, flag
+    assert "--wrapper-kwargs KEY=VALUE" in text
     for strategy in explorer_names():
         for name, default in explorer_params(strategy).items():
             # A table of settings is set in the config file, and the help says so.
