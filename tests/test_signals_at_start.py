@@ -38,6 +38,18 @@ FAMILIES = {
 DELAYS_S = (0.1, 0.5, 1.0, 3.0)
 
 
+def _as_a_shell_starts_it() -> None:
+    """SIGINT and SIGTERM at their defaults in the child, as a terminal starts a program.
+
+    A test run started as a background job of a non-interactive shell (``bash .ci/run &``)
+    has SIGINT ignored, and a child inherits an ignored signal: a SIGINT that came before
+    the child's first line (a loaded machine can take over 0.1 s to get there) was then
+    lost, and the run trained to its end.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("family", sorted(FAMILIES))
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
@@ -46,7 +58,8 @@ def test_a_signal_while_a_run_starts_leaves_it_interrupted_or_unwritten(tmp_path
     for delay in DELAYS_S:  # started together, each signalled at its own delay
         out = tmp_path / f"run-{delay}"
         cmd = [sys.executable, "-c", AS_IN_A_TERMINAL, *RUN, *FAMILIES[family], "--out", str(out)]
-        processes[delay] = (out, subprocess.Popen(cmd, stderr=subprocess.PIPE), time.monotonic())
+        process = subprocess.Popen(cmd, stderr=subprocess.PIPE, preexec_fn=_as_a_shell_starts_it)
+        processes[delay] = (out, process, time.monotonic())
     for delay, (_, process, started) in sorted(processes.items()):
         time.sleep(max(0.0, started + delay - time.monotonic()))
         process.send_signal(sig)
