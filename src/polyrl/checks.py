@@ -7,11 +7,13 @@ the allowed range, so that the command line can print it as it is.
 from __future__ import annotations
 
 import difflib
+import importlib
 import math
 import os
 import tempfile
 from collections.abc import Iterable
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 
@@ -110,6 +112,20 @@ def unknown_name_message(name: str, value: str, options: Iterable[str]) -> str:
     if not close:
         return f"unknown {name} {value!r}; valid: {valid}"
     return f"unknown {name} {value!r}; did you mean {' or '.join(map(repr, close))}? Valid: {valid}"
+
+
+def import_module_named(subject: str, module: str) -> ModuleType:
+    """``importlib.import_module(module)`` for ``subject`` (``"env 'm:Env-v0'"``, say); a
+    module that is missing or whose own code fails is a ValueError of one line naming
+    both."""
+    try:
+        return importlib.import_module(module)
+    except ImportError as err:
+        raise ValueError(f"{subject}: cannot import module {module!r}: {err}") from None
+    except Exception as err:  # the module's own code failed: say so in one line
+        raise ValueError(
+            f"{subject}: importing module {module!r} raised {type(err).__name__}: {err}"
+        ) from None
 
 
 def require_output_dir(name: str, value: str | os.PathLike) -> Path:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import difflib
 import functools
-import importlib
 import json
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -12,6 +11,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from polyrl.checks import import_module_named
 from polyrl.envs.flat_observation import flatten_dict_observations
 from polyrl.envs.kwargs import check_env_kwargs
 from polyrl.envs.quiet import make
@@ -28,14 +28,7 @@ def check_env_id(env_id: str) -> None:
         raise ValueError(f"env {env_id!r} must be an id or module:id, with one ':'")
     module, _, name = env_id.rpartition(":")
     if module:
-        try:
-            importlib.import_module(module)
-        except ImportError as err:
-            raise ValueError(f"env {env_id!r}: cannot import module {module!r}: {err}") from None
-        except Exception as err:  # the module's own code failed: say so in one line
-            raise ValueError(
-                f"env {env_id!r}: importing module {module!r} raised {type(err).__name__}: {err}"
-            ) from None
+        import_module_named(f"env {env_id!r}", module)
     if name in gym.registry:
         return
     close = difflib.get_close_matches(name, list(gym.registry), n=3, cutoff=0.6)

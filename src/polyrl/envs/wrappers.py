@@ -13,14 +13,13 @@ its signature before anything is made, so a misspelt one is refused with the clo
 
 from __future__ import annotations
 
-import importlib
 import inspect
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import gymnasium
 
-from polyrl.checks import unknown_name_message
+from polyrl.checks import import_module_named, unknown_name_message
 from polyrl.envs.kwargs import check_env_kwargs_values
 
 WRAPPER_KEYS = ("name", "kwargs")
@@ -65,14 +64,7 @@ def wrapper_callable(name: str) -> Callable[..., gymnasium.Env]:
     """The callable ``module:Class`` names, importing its module; a ValueError says why
     it cannot be had (no such module, no such name, not callable)."""
     module, _, attribute = name.partition(":")
-    try:
-        imported = importlib.import_module(module)
-    except ImportError as err:
-        raise ValueError(f"wrapper {name!r}: cannot import module {module!r}: {err}") from None
-    except Exception as err:  # the module's own code failed: say so in one line
-        raise ValueError(
-            f"wrapper {name!r}: importing module {module!r} raised {type(err).__name__}: {err}"
-        ) from None
+    imported = import_module_named(f"wrapper {name!r}", module)
     found = getattr(imported, attribute, None)
     if found is None:
         public = [n for n in dir(imported) if not n.startswith("_")]
