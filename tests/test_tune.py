@@ -80,10 +80,15 @@ def test_a_tune_completes_prunes_and_chooses_within_its_ranges(whole_tune):
         assert {t["state"] for t in mine} <= {"complete", "pruned"}
     pruned = [t for t in trials if t["state"] == "pruned"]
     assert pruned, "the median pruner pruned nothing: the pruning path went untested"
-    for t in pruned:  # a pruned trial's run was asked to stop; where the request reached
-        # it before its end (a matter of timing: these runs take about a second), it stopped
+    for t in pruned:  # a pruned trial's run was asked to stop, unless it had ended before
+        # the tune read the evaluation that pruned it; where the request reached it before
+        # its end (a matter of timing: these runs take about a second), it stopped
         run = RunDirectory(out / "runs" / f"{t['part']}__trial={int(t['trial']):04d}__seed=100")
-        assert run.stop_requested().startswith("pruned by the tune's median pruner")
+        reason = run.stop_requested()
+        if reason is None:
+            assert run.status()["state"] == "completed" and run.status()["env_step"] == 1200
+        else:
+            assert reason.startswith("pruned by the tune's median pruner")
         assert ("stopped" in run.status()) == (run.status()["env_step"] < 1200)
         assert int(t["evaluations"]) < 4  # nothing reported after the pruning evaluation
     chosen = tomllib.loads((out / "chosen.toml").read_text())
