@@ -319,3 +319,15 @@ def test_a_real_point_maze_run_reports_steps_at_the_goal_and_its_path_in_the_maz
     picture = np.asarray(Image.open(out / f"{UMAZE_FILES}_state_coverage.png").convert("RGB"))
     red = (picture[..., 0] > 150) & (picture[..., 1] < 110) & (picture[..., 2] < 110)
     assert red.sum() > 100
+
+
+@pytest.mark.parametrize(
+    ("env_id", "cell_size"),
+    [("gymnasium_robotics:PointMaze_Large-v3", 1.0), ("gymnasium_robotics:AntMaze_Large-v5", 4.0)],
+)
+def test_the_large_layout_is_the_d4rl_large_maze(env_id, cell_size):
+    """The D4RL large layout, counted by hand: 12 x 9 cells, 46 of them free; the ant's
+    cells are 4 m, the point's 1 m."""
+    grid = maze_map_of(env_id)
+    assert (grid.width, grid.height, grid.free_cells) == (12, 9, 46)
+    assert grid.cell_size == cell_size

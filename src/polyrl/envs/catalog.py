@@ -50,7 +50,10 @@ _MAZE_FACTS = (_MAZE_NEVER, "point (x, y), cells")
 ROBOTICS_MAZES = (
     "gymnasium_robotics:PointMaze_UMaze-v3",
     "gymnasium_robotics:PointMaze_Medium-v3",
+    "gymnasium_robotics:PointMaze_Large-v3",
     "gymnasium_robotics:AntMaze_UMaze-v5",
+    "gymnasium_robotics:AntMaze_Medium-v5",
+    "gymnasium_robotics:AntMaze_Large-v5",
 )
 _ROBOTICS_FACTS = (
     "never: a continuing task (continuing_task=True), truncated at its step limit",
