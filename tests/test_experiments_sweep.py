@@ -117,6 +117,23 @@ def test_sweep_runs_skips_completed_and_records_a_failure_with_traceback(
     assert ok in table and "completed" in table and "failed" in table
 
 
+def test_a_sweep_of_some_runs_of_a_directory_trains_and_counts_those_alone(tmp_path, sweep_file):
+    """A study run for one task (``--task``) shares its directory with the other tasks'
+    runs: their pending runs stay pending and are not in its counts."""
+    from polyrl.experiments.runner import Execution, run_grid
+
+    f = sweep_file('env = ["Pendulum-v1"]\nexplorer = ["gaussian"]\nseed = [0, 1]\n', steps=200)
+    runs = expand(load_sweep(f))
+    out = tmp_path / "sw"
+    SweepStore(out).record(runs, f)  # both recorded, neither trained
+    mine, other = runs
+    summary = run_grid(out, [mine], f, Execution(workers=1, progress=False))
+    assert (summary.total, summary.completed, summary.failed) == (1, 1, 0)
+    store = SweepStore(out)
+    assert store.state(mine.name).state == "completed"
+    assert store.state(other.name).state == "pending"
+
+
 def test_sigkill_of_the_sweep_loses_no_completed_run_and_duplicates_none(
     tmp_path, sweep_file, metrics_rows
 ):

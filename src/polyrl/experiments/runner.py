@@ -85,10 +85,11 @@ def run_grid(
     )  # fmt: skip
 
 
-def runs_to_do(store: SweepStore, retry_failed: bool) -> tuple[list[str], int]:
-    """Names to run now (new, interrupted, and failed ones if asked), and how many skip."""
+def runs_to_do(store: SweepStore, names: list[str], retry_failed: bool) -> tuple[list[str], int]:
+    """Of the runs ``names``, those to run now (new, interrupted, and failed ones if
+    asked), and how many skip."""
     todo, skipped = [], 0
-    for state in store.states():
+    for state in store.states(names):
         if state.state in ("pending", "interrupted") or (state.state == "failed" and retry_failed):
             todo.append(state.name)
         else:
@@ -106,21 +107,24 @@ def run_sweep(
     progress: bool = True,
     track: dict[str, Any] | None = None,
 ) -> SweepSummary:
-    """Run every run of the sweep that is not done yet and wait for them."""
+    """Run every run of ``runs`` that is not done yet and wait for them. The directory's
+    other runs (a study's other tasks, where ``--task`` chose some) are left as they are
+    and not counted."""
     store.record(runs, sweep_file, track=track)
-    todo, skipped = runs_to_do(store, retry_failed)
+    names = [r.name for r in runs]
+    todo, skipped = runs_to_do(store, names, retry_failed)
     bar = tqdm(total=len(runs), desc="sweep", unit="run", disable=not progress, smoothing=0)
     try:
         with sigterm_as_ctrl_c():
             budgets = {r.name: _budget(r) for r in runs}
-            _wait_for(store, {backend.submit(name) for name in todo}, bar, budgets)
+            _wait_for(store, names, {backend.submit(name) for name in todo}, bar, budgets)
     except KeyboardInterrupt:
         backend.interrupt()  # the runs stop at a safe point; a rerun resumes them
         raise
     finally:
         bar.close()
         backend.shutdown()
-    counts = Counter(s.state for s in store.states())
+    counts = Counter(s.state for s in store.states(names))
     return SweepSummary(
         total=len(runs),
         completed=counts["completed"],
@@ -136,14 +140,17 @@ def _budget(run: RunPoint) -> int:
 
 
 def _wait_for(
-    store: SweepStore, pending: set[cf.Future], bar: tqdm, budgets: dict[str, int]
+    store: SweepStore,
+    names: list[str],
+    pending: set[cf.Future],
+    bar: tqdm,
+    budgets: dict[str, int],
 ) -> None:
-    """Wait for the runs of ``pending``, drawing the sweep's progress as it changes: the
-    runs done, and the share of its budget each running run has trained (its last
-    metrics row), so that the bar moves within long runs. Each poll reads the runs'
-    status files and the end of the running ones' metrics.csv (the manifest's names are
-    read once)."""
-    shown, names = None, store.names()
+    """Wait for the runs of ``pending``, drawing the progress of the runs ``names`` as it
+    changes: the runs done, and the share of its budget each running run has trained
+    (its last metrics row), so that the bar moves within long runs. Each poll reads the
+    runs' status files and the end of the running ones' metrics.csv."""
+    shown = None
     while True:
         states = store.states(names)
         counts = Counter(s.state for s in states)
