@@ -28,7 +28,7 @@ import numpy as np
 from tqdm import tqdm
 
 from polyrl.checks import require_int_at_least
-from polyrl.envs.making import check_env, wrap_made
+from polyrl.envs.making import check_env, make_env
 from polyrl.envs.rendering import FRAMES, frame_rate, require_frames, use_offscreen_gl
 from polyrl.video import VideoWriter, require_video_encoder, video_file
 
@@ -128,7 +128,7 @@ def _make_env(policy: ActingPolicy, max_steps: int | None, render: bool) -> gymn
         kwargs["max_episode_steps"] = max_steps
     if render:
         kwargs["render_mode"] = FRAMES
-    env = wrap_made(gymnasium.make(policy.env_id, **kwargs), policy.wrappers)  # as trained
+    env = make_env(policy.env_id, kwargs, policy.wrappers)  # as trained
     if render:
         require_frames(env, policy.env_id)
     obs_dim = int(np.prod(env.observation_space.shape))
