@@ -236,6 +236,37 @@ def test_report_refuses_an_out_that_cannot_be_a_folder_and_writes_nothing(
     assert list(here.iterdir()) == []
 
 
+def test_a_report_into_its_last_folder_replaces_it_whole_or_leaves_it_whole(
+    runs, tmp_path, monkeypatch
+):
+    def files(folder):
+        return {p.relative_to(folder).as_posix(): p.read_bytes() for p in folder.rglob("*")}
+
+    out = tmp_path / "report"
+    assert main(["report", str(runs), "--out", str(out)]) == 0
+    (out / "notes.txt").write_text("the user's own")
+    first = files(out)
+    # The same folder again with the Gaussian runs alone: it holds what that report writes
+    # into a folder of its own (no PolyRL chain figures), the user's file, nothing else.
+    gaussian = [str(runs / "gaussian-0"), str(runs / "gaussian-1")]
+    assert main(["report", *gaussian, "--out", str(out)]) == 0
+    assert main(["report", *gaussian, "--out", str(tmp_path / "alone")]) == 0
+    second = files(out)
+    assert set(second) == set(files(tmp_path / "alone")) | {"notes.txt"}
+    assert set(first) - set(second)  # the PolyRL runs' files are gone
+    assert second["notes.txt"] == b"the user's own"
+    # A report that fails on its way leaves the last one as it was, byte for byte.
+    import polyrl.reporting.build as build
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("a section failed")
+
+    monkeypatch.setattr(build, "_set_aside_runs", broken)
+    with pytest.raises(RuntimeError, match="a section failed"):
+        main(["report", str(runs), "--out", str(out)])
+    assert files(out) == second
+
+
 def test_a_report_sets_aside_each_run_with_a_bad_file_and_counts_the_good_ones(
     runs, tmp_path, capsys
 ):

@@ -9,10 +9,20 @@ variant over each baseline, and the paper's benchmark table beside our maxima. E
 figure and table has its numbers in a CSV beside it. Copies of one run are counted once
 and listed; runs of one config and seed with different results are kept and flagged
 (``polyrl.reporting.run_identity``).
+
+A report is built in a folder of its own inside ``out`` and then moved into place, file by
+file, each move atomic: a report that fails leaves the last one whole, and the files the
+last report wrote that this one does not (a task no longer reported, a method gone) are
+removed, so that the folder holds one report, not the remains of several. Files of
+anyone else's in ``out`` are left alone: only the files named in the last report's
+``.report-files`` are removed.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import os
+import tempfile
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
@@ -69,11 +79,49 @@ def build_report(paths: list[Path], out: Path, *, study: StudyPage | None = None
 
     Raises ValueError when nothing is readable.
     """
-    found, skipped = load_runs(paths)
-    distinct = distinct_runs(found)
-    runs = distinct.runs
+    found, skipped = load_runs(paths)  # before anything is written: nothing readable, no folder
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=out, prefix=".building-") as staging:
+        built = _build_into(paths, found, skipped, Path(staging), study)
+        _publish(Path(staging), out)
+    return dataclasses.replace(built, html=out / "report.html", markdown=out / "report.md")
+
+
+# The names of the files the last report wrote, one per line, relative to its folder.
+WRITTEN = ".report-files"
+
+
+def _publish(staging: Path, out: Path) -> None:
+    """Move every file of ``staging`` into ``out`` (``os.replace``: each atomic), then
+    remove the files the last report wrote that this one did not, and record this one's."""
+    written = sorted(p.relative_to(staging) for p in staging.rglob("*") if p.is_file())
+    for name in written:
+        (out / name).parent.mkdir(parents=True, exist_ok=True)
+        os.replace(staging / name, out / name)
+    try:
+        before = (out / WRITTEN).read_text(encoding="utf-8").splitlines()
+    except FileNotFoundError:
+        before = []
+    now = {n.as_posix() for n in written}
+    for name in before:
+        stale = out / name
+        # A name that leaves the folder is not one this code wrote: never follow it.
+        if name and name not in now and stale.resolve().is_relative_to(out.resolve()):
+            stale.unlink(missing_ok=True)
+    atomic.write_text(out / WRITTEN, "".join(f"{n}\n" for n in sorted(now)))
+
+
+def _build_into(
+    paths: list[Path],
+    found: list[RunRecord],
+    skipped: list[tuple[Path, str]],
+    out: Path,
+    study: StudyPage | None,
+) -> BuiltReport:
+    """The report of the runs ``found`` (read from ``paths``), written into ``out``."""
+    distinct = distinct_runs(found)
+    runs = distinct.runs
     explorations = load_exploration_runs(paths, skipped)
     doc = Document("polyrl report")
     if study is not None:
