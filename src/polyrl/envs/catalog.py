@@ -19,7 +19,7 @@ import gymnasium
 
 from polyrl.checks import unknown_name_message
 from polyrl.envs.quiet import make
-from polyrl.envs.registration import MAZE_ID, ROOM_ID, SPARSE_TASKS
+from polyrl.envs.registration import GATHER_TASKS, MAZE_ID, ROOM_ID, SPARSE_TASKS
 
 DENSE, SPARSE = "dense", "sparse"
 
@@ -96,10 +96,10 @@ class TaskInfo:
 
 
 def known_env_ids() -> list[str]:
-    """Every task polyrl knows: the gymnasium v5 tasks, the sparse variants, the maze and
-    the room, and gymnasium-robotics' mazes where it is installed."""
+    """Every task polyrl knows: the gymnasium v5 tasks, the sparse variants, the gather
+    tasks, the maze and the room, and gymnasium-robotics' mazes where it is installed."""
     robotics = list(ROBOTICS_MAZES) if importlib.util.find_spec("gymnasium_robotics") else []
-    return [*_DENSE_TASKS, *SPARSE_TASKS, MAZE_ID, ROOM_ID, *robotics]
+    return [*_DENSE_TASKS, *SPARSE_TASKS, *GATHER_TASKS, MAZE_ID, ROOM_ID, *robotics]
 
 
 @functools.cache
@@ -119,6 +119,10 @@ def task_info(env_id: str) -> TaskInfo:
         base_id = SPARSE_TASKS[env_id][1]
         invalid_state, position = _DENSE_TASKS[base_id]
         reward = SPARSE
+    elif env_id in GATHER_TASKS:
+        base_id = GATHER_TASKS[env_id][1]
+        invalid_state, position = _DENSE_TASKS[base_id]
+        reward = SPARSE
     elif env_id in ROBOTICS_MAZES:
         invalid_state, position = _ROBOTICS_FACTS
         reward, rule = SPARSE, _ROBOTICS_RULE
@@ -130,6 +134,8 @@ def task_info(env_id: str) -> TaskInfo:
         if env_id in SPARSE_TASKS:
             threshold = env.unwrapped.threshold  # type: ignore[attr-defined]
             rule = f"1 on a step with torso x − start x ≥ {threshold:g} m, else 0"
+        elif env_id in GATHER_TASKS:
+            rule = _gather_rule(env.unwrapped)
         obs_space, act_space = env.observation_space, env.action_space
         assert isinstance(act_space, gymnasium.spaces.Box)
         return TaskInfo(
@@ -147,3 +153,15 @@ def task_info(env_id: str) -> TaskInfo:
         )
     finally:
         env.close()
+
+
+def _gather_rule(base: gymnasium.Env) -> str:
+    """A gather task's reward rule, with its own catch range and object counts."""
+    catch, apples, bombs, bins = (
+        getattr(base, name) for name in ("catch_range", "n_apples", "n_bombs", "n_bins")
+    )
+    return (
+        f"+1 for an apple, -1 for a bomb caught within {catch:g} m of the torso (x, y); the "
+        f"object is then gone ({apples} apples, {bombs} bombs at reset); observes the robot, "
+        f"then {bins} apple and {bins} bomb sensor bins"
+    )

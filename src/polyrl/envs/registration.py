@@ -28,7 +28,15 @@ SPARSE_TASKS: dict[str, tuple[str, str]] = {
     "polyrl/SparseAnt-v0": ("polyrl.envs.sparse:SparseAntEnv", "Ant-v5"),
 }
 
+# Gather id -> (entry point, the gymnasium robot it is built on); polyrl.envs.gather.
+# Each is truncated at GATHER_EPISODE_STEPS, VIME's path length for SwimmerGather.
+GATHER_TASKS: dict[str, tuple[str, str]] = {
+    "polyrl/SwimmerGather-v0": ("polyrl.envs.gather:SwimmerGatherEnv", "Swimmer-v5"),
+    "polyrl/AntGather-v0": ("polyrl.envs.gather:AntGatherEnv", "Ant-v5"),
+}
+
 MAZE_EPISODE_STEPS = 1000
+GATHER_EPISODE_STEPS = 500
 ROOM_EPISODE_STEPS = 200
 
 
@@ -44,6 +52,8 @@ def register_envs() -> None:
     )
     for env_id, (entry_point, base_id) in SPARSE_TASKS.items():
         _register_once(env_id, entry_point, gymnasium.spec(base_id).max_episode_steps)
+    for env_id, (entry_point, _) in GATHER_TASKS.items():
+        _register_once(env_id, entry_point, GATHER_EPISODE_STEPS)
 
 
 def _register_once(
