@@ -298,4 +298,7 @@ class AntGatherEnv(GatherTask, AntEnv):
 
     def heading(self) -> float:
         w, x, y, z = (float(v) for v in self.data.qpos[3:7])
-        return math.atan2(2.0 * (x * y + w * z), 1.0 - 2.0 * (y * y + z * z))
+        # The rotated x axis's ground-plane part; w² + x² - y² - z² rather than
+        # 1 - 2(y² + z²), so that a quaternion not of unit length (MuJoCo normalizes
+        # it) gives the same angle.
+        return math.atan2(2.0 * (x * y + w * z), w * w + x * x - y * y - z * z)
