@@ -9,8 +9,9 @@ import gymnasium
 
 import polyrl
 from polyrl.envs import MAZE_ID, SPARSE_TASKS, register_envs
+from polyrl.envs.registration import GATHER_TASKS
 
-POLYRL_IDS = [MAZE_ID, *SPARSE_TASKS]
+POLYRL_IDS = [MAZE_ID, *SPARSE_TASKS, *GATHER_TASKS]
 
 
 def test_import_polyrl_registers_every_polyrl_id():
@@ -23,7 +24,8 @@ def test_import_polyrl_registers_every_polyrl_id():
 def test_import_polyrl_imports_neither_mujoco_nor_the_env_modules():
     code = (
         "import sys, polyrl; "
-        "heavy = [m for m in ('mujoco', 'polyrl.envs.maze', 'polyrl.envs.sparse') "
+        "heavy = [m for m in ('mujoco', 'polyrl.envs.maze', 'polyrl.envs.sparse', "
+        "'polyrl.envs.gather') "
         "if m in sys.modules]; print(heavy)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
@@ -43,3 +45,5 @@ def test_sparse_ids_take_the_episode_length_of_their_base_task():
     for env_id, (_, base_id) in SPARSE_TASKS.items():
         assert gymnasium.spec(env_id).max_episode_steps == gymnasium.spec(base_id).max_episode_steps
     assert gymnasium.spec(MAZE_ID).max_episode_steps == 1000
+    for env_id in GATHER_TASKS:  # VIME's SwimmerGather path length
+        assert gymnasium.spec(env_id).max_episode_steps == 500

@@ -1,5 +1,5 @@
-"""List the tasks polyrl knows: the gymnasium v5 MuJoCo tasks, their sparse variants and
-the 2-D maze.
+"""List the tasks polyrl knows: the gymnasium v5 MuJoCo tasks, their sparse variants, the
+gather tasks and the 2-D maze.
 
 For each task: its gymnasium id, observation and action dimensions, action bounds (read
 from the action space), episode length, whether the reward is dense or sparse, and what

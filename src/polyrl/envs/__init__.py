@@ -1,11 +1,13 @@
-"""Tasks: the gymnasium v5 MuJoCo tasks, their sparse-reward variants and a 2-D maze.
+"""Tasks: the gymnasium v5 MuJoCo tasks, their sparse-reward variants, the gather tasks and
+a 2-D maze.
 
 Importing this package (which ``import polyrl`` does) registers the polyrl gymnasium ids
 without importing MuJoCo or the environment modules:
 
 - ``polyrl/Maze2D-v0`` (``polyrl.envs.maze.Maze2DEnv``),
 - ``polyrl/SparseSwimmer-v0``, ``polyrl/SparseHopper-v0``, ``polyrl/SparseHalfCheetah-v0``,
-  ``polyrl/SparseWalker2d-v0``, ``polyrl/SparseAnt-v0`` (``polyrl.envs.sparse``).
+  ``polyrl/SparseWalker2d-v0``, ``polyrl/SparseAnt-v0`` (``polyrl.envs.sparse``),
+- ``polyrl/SwimmerGather-v0``, ``polyrl/AntGather-v0`` (``polyrl.envs.gather``).
 
 ``known_env_ids()`` lists every task polyrl knows, ``task_info(id)`` describes one and
 ``position_xy(env)`` reads the agent's 2-D position for state-coverage maps and

@@ -10,7 +10,8 @@ tasks), not from the observation, which for most tasks leaves the torso position
 - Maze2D and Room2D: the point's (x, y), cells.
 - gymnasium-robotics' PointMaze and AntMaze: the point's or the ant torso's (x, y), m.
 
-The sparse variants read as the task they are built on.
+The sparse variants and the gather tasks (``polyrl/SwimmerGather-v0``,
+``polyrl/AntGather-v0``) read as the robot they are built on.
 """
 
 from __future__ import annotations
@@ -63,7 +64,7 @@ def position_xy(env: gymnasium.Env) -> np.ndarray:
         return _reacher_fingertip(base)
     raise ValueError(
         f"position_xy does not know {type(base).__name__}; it reads Swimmer, Reacher, Hopper, "
-        "HalfCheetah, Walker2d, Humanoid and Ant (v5), their polyrl sparse variants and "
+        "HalfCheetah, Walker2d, Humanoid and Ant (v5), their polyrl sparse and gather variants and "
         "polyrl/Maze2D-v0 (and Room2D-v0), and gymnasium-robotics' PointMaze and AntMaze"
     )
 
