@@ -183,8 +183,8 @@ class GatherTask:
         self._bombs = _points("bombs", bombs)
 
     def _place_objects(self) -> None:
-        rng, low = self.np_random, math.ceil(-self.activity_range / 2)
-        high = math.ceil(self.activity_range / 2)
+        rng = self.np_random
+        low, high = math.ceil(-self.activity_range / 2), math.ceil(self.activity_range / 2)
         spacing2 = self.robot_object_spacing**2
         taken: set[tuple[int, int]] = set()
         placed: list[tuple[int, int]] = []
