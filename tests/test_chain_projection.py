@@ -48,11 +48,41 @@ def test_a_chain_at_the_origin_restarts_without_nan():
     assert np.all(np.isfinite(a)) and chain.restarted.all()
 
 
-def test_one_dimensional_sampler_keeps_the_sign_of_the_previous_action():
-    chain = ProjectionChain(dim=1, batch_size=64, seed=2)
-    prev = chain.position
-    a = chain.step()
-    assert np.all(np.sign(a) == np.sign(prev))
+def test_in_one_dimension_the_sign_flips_at_the_rate_that_keeps_the_chains_persistence():
+    """In d = 1 a step keeps |P| and flips the sign with q = (1 − cos λ e^(−σ²/2)) / 2, so
+    that the sign's correlation after n steps is E[cos η]^n, as in d > 1."""
+    lam, sigma = 0.3, 0.05
+    chain = ProjectionChain(dim=1, angle_mean=lam, angle_std=sigma, batch_size=500, seed=2)
+    q = (1 - np.cos(lam) * np.exp(-(sigma**2) / 2)) / 2
+    assert chain.flip_probability == pytest.approx(q) and 0.02 < q < 0.03
+    signs = [np.sign(chain.position[:, 0])]
+    for _ in range(200):
+        signs.append(np.sign(chain.step()[:, 0]))
+    signs = np.array(signs)
+    flips = (signs[1:] != signs[:-1]).mean()
+    # 100,000 steps: the flip rate's standard error is sqrt(q(1-q)/1e5) ~ 5e-4; 4 of them.
+    assert flips == pytest.approx(q, abs=0.002)
+    # Its correlation after 20 steps is (1 - 2q)^20 ~ 0.38; over 500 chains whose signs
+    # stay correlated for ~40 steps the estimate's standard error is ~0.02.
+    lag = 20
+    assert (signs[lag:] * signs[:-lag]).mean() == pytest.approx((1 - 2 * q) ** lag, abs=0.05)
+    # Never at a constant sign, as the projection rule alone would leave it.
+    assert (signs[-1] != signs[0]).any()
+
+
+def test_the_one_dimensional_rule_leaves_the_chain_in_more_dimensions_as_it_was():
+    for dim in (2, 3):
+        chain = ProjectionChain(dim=dim, batch_size=4, seed=5)
+        assert chain.flip_probability == 0.0
+    # d > 1 draws no flips: after its first step the chain's generator has drawn the
+    # start, a block of 256 points and 256 angles, and nothing more.
+    chain = ProjectionChain(dim=2, batch_size=3, seed=7)
+    chain.step()
+    rng = np.random.default_rng(7)
+    rng.uniform(-1, 1, (3, 2))
+    rng.uniform(-1, 1, (256, 3, 2))
+    rng.normal(chain.angle_mean, chain.angle_std, (256, 3))
+    assert chain.rng.random() == rng.random()
 
 
 def test_same_seed_same_chain():

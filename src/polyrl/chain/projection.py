@@ -8,6 +8,16 @@ box; split P into its part along A, V_p = (P·A / |A|²) A, and the rest V_r = P
 so that the angle between Q and A is exactly η with a random azimuth. The next action is
 Q if P·A > 0, else -Q, clipped to the box. Here the actions themselves are the bonds of
 the chain; clipping distorts the angle near the walls.
+
+In d = 1 there is no perpendicular part and the rule above would keep the action's sign
+forever (Q = V_p, and ±Q has A's sign), a constant push on any 1-D task. There the angle
+can only be 0 or π: the next action is |P| with A's sign, flipped with probability
+
+    q = (1 − E[cos η]) / 2 = (1 − cos λ · exp(−σ²/2)) / 2
+
+a step. The direction's correlation after n steps is then (1 − 2q)^n = E[cos η]^n, what
+the chain's is in d > 1 (each step turns it by η about a random axis), so the 1-D chain
+keeps its direction as long as the chain in d > 1 keeps its own.
 """
 
 from __future__ import annotations
@@ -30,7 +40,8 @@ class ProjectionChain:
 
     Args:
         dim: action dimension d >= 1. In d = 1 there is no perpendicular part, so the
-            next action is |P| with the sign of A.
+            next action is |P| with the sign of A, flipped with probability
+            ``flip_probability`` (see the module docstring).
         low: the box's lower bounds, a scalar or an array of shape (d,).
         high: its upper bounds, likewise.
         angle_mean: λ, radians, in [0, π/2).
@@ -42,6 +53,8 @@ class ProjectionChain:
         position: current actions, (B, d).
         restarted: after ``step()``, which chains had no usable direction and restarted
             from a uniform point, (B,) bool.
+        flip_probability: in d = 1, the chance a step reverses the action's sign,
+            (1 − cos λ · exp(−σ²/2)) / 2; 0 in d > 1, where it does not apply.
     """
 
     boundary = "clip"
@@ -63,6 +76,9 @@ class ProjectionChain:
         if self.angle_mean >= math.pi / 2:
             raise ValueError(f"angle_mean must be in [0, π/2) rad, got {angle_mean!r}")
         self.angle_std = require_non_negative("angle_std", angle_std)
+        # E[cos η] for η = |N(λ, σ²)| is E[cos N(λ, σ²)] (cos is even): cos λ · e^(−σ²/2).
+        mean_cos = math.cos(self.angle_mean) * math.exp(-(self.angle_std**2) / 2)
+        self.flip_probability = (1.0 - mean_cos) / 2 if self.dim == 1 else 0.0
         self.box = Box.make(low, high, self.dim)
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self.position = np.zeros((self.batch_size, self.dim))
@@ -105,8 +121,8 @@ class ProjectionChain:
             # |V_p| = |P·A| / |A|; the perpendicular part is scaled to |V_p| tan η.
             scale = np.sqrt(d * d / np.where(usable, aa, 1.0) / rr) * tan_eta
             q = v_p + scale[:, None] * v_r
-        else:
-            q = v_p
+        else:  # the angle is 0 or π: a flip turns the action round (module docstring)
+            q = v_p * np.where(self._flips[i], -1.0, 1.0)[:, None]
         new = q * np.where(d > 0, 1.0, -1.0)[:, None]
         if not all_usable:
             # A chain at the origin has no direction to persist in: restart it from P.
@@ -125,4 +141,6 @@ class ProjectionChain:
             self.rng.normal(self.angle_mean, self.angle_std, (self._block, self.batch_size))
         )
         self._tan_eta = np.tan(eta)
+        if self.dim == 1:  # drawn after the rest, so that d > 1 draws as it always did
+            self._flips = self.rng.random((self._block, self.batch_size)) < self.flip_probability
         self._cursor = 0
