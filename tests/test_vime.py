@@ -29,6 +29,8 @@ PARAMS = vime.VimeParams(
     pool_size=N,
     min_pool_size=16,
 )
+# Jitted: one small program per shape compiles faster than its ops run one by one.
+KL = jax.jit(vime.kl_diagonal)
 
 
 def _dataset(seed: int) -> vime.Pool:
@@ -80,7 +82,7 @@ def test_the_closed_form_kl_matches_a_monte_carlo_estimate():
     rng = np.random.default_rng(3)
     m1, m2 = rng.normal(size=5), rng.normal(size=5)
     s1, s2 = rng.uniform(0.3, 2.0, size=5), rng.uniform(0.3, 2.0, size=5)
-    closed = float(vime.kl_diagonal(*(jnp.asarray(v, jnp.float32) for v in (m1, s1, m2, s2))))
+    closed = float(KL(*(jnp.asarray(v, jnp.float32) for v in (m1, s1, m2, s2))))
     x = m1 + s1 * rng.normal(size=(400_000, 5))
 
     def log_density(m: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -103,7 +105,7 @@ def test_the_kl_of_nearby_gaussians_keeps_its_digits():
     s1 = s2 * (1 + 1e-4 * rng.choice([-1.0, 1.0], size=50))
     m1 = m2 + 1e-4 * s2
     truth = np.sum(np.log(s2 / s1) + (s1**2 + (m1 - m2) ** 2) / (2 * s2**2) - 0.5)
-    got = float(vime.kl_diagonal(*(jnp.asarray(v, jnp.float32) for v in (m1, s1, m2, s2))))
+    got = float(KL(*(jnp.asarray(v, jnp.float32) for v in (m1, s1, m2, s2))))
     assert got == pytest.approx(truth, rel=1e-3)
 
 
@@ -136,12 +138,12 @@ def test_the_second_order_ig_tends_to_the_exact_kl_as_the_step_shrinks(trained, 
     # softplus difference of two nearby ρ), so the sequence stops there. A wrong H would
     # leave the ratio at a constant away from 1.
     fresh, state, _ = trained
-    x, y = vime.standardize(state.standardizer, pool.obs[:1], pool.action[:1], pool.next_obs[:1])
     post = fresh.posterior
-    grad = vime.transition_gradient(post, x[0], y[0], jax.random.key(6), PARAMS)
 
-    @jax.jit
+    @jax.jit  # one program for every λ (g is recomputed, the same key each time)
     def both(lam: jax.Array) -> tuple[jax.Array, jax.Array]:
+        x, y = vime.standardize(state.standardizer, pool.obs[0], pool.action[0], pool.next_obs[0])
+        grad = vime.transition_gradient(post, x, y, jax.random.key(6), PARAMS)
         exact = vime.kl_posteriors(vime.newton_step(post, grad, lam), post)
         return vime.second_order_gain(post, grad, lam), exact
 

@@ -1,7 +1,8 @@
 """VIME's core (Houthooft et al., 2016): a Bayesian dynamics model and the information a
 transition adds about it, as pure JAX functions.
 
-What is here (docs of the method: /work/shared/reference/vime-notes.md, sections 1-3):
+What is here, after the paper (arXiv 1605.09674) and the defaults of the authors'
+released code (openai/vime), with the departures from that code said where they are:
 
 - ``VimeParams``: every setting, declared as a strategy's params are (``explore.params``).
 - The BNN dynamics model: a fully factorized Gaussian posterior q(θ; φ), φ = (μ, ρ) and
@@ -20,13 +21,17 @@ What is here (docs of the method: /work/shared/reference/vime-notes.md, sections
   medians of IG.
 
 Where it lives: in ``agents``, beside the JAX learners, because it is a learned model
-trained with the same tools (optax, PRNG keys passed in, ``lax.scan`` of Adam steps) and
-the ``explore`` layer below may not load JAX for the command line's sake. Its params
+trained with the same tools (optax, PRNG keys passed in, ``lax.scan`` of Adam steps),
+not in ``explore``, whose strategies are numpy and which, a layer below, could not use
+the learners' pieces. Its params
 subclass ``explore.params.StrategyParams`` (a layer below ``agents``) so that defaults,
 bounds and messages read one declaration, as every strategy's do. It is not registered as
-a strategy, nor wired into a loop: that is the integration's work.
+a strategy, nor wired into a loop: that is the integration's work (the FIFO pool, training
+once it holds ``min_pool_size`` transitions, no bonus on the first batch, r + η·IG in the
+learner's rewards).
 
-Units: IG in nats; states, actions as the env gives them (standardized inside).
+Units: IG in nats; states and actions as the env gives them (standardized inside).
+Keys: any JAX PRNG key, typed (``jax.random.key``) or raw uint32, as the learners keep.
 """
 
 from __future__ import annotations
@@ -559,7 +564,9 @@ def make_vime(obs_dim: int, action_dim: int, params: VimeParams) -> Vime:
         if not isinstance(dim, int) or dim < 1:
             raise ValueError(f"{name} must be an integer >= 1, got {dim!r}")
 
-    def elbo(state: VimeState, obs: jax.Array, action: jax.Array, next_obs: jax.Array, key: Any):
+    def elbo(
+        state: VimeState, obs: jax.Array, action: jax.Array, next_obs: jax.Array, key: jax.Array
+    ) -> jax.Array:
         # The minibatch loss on these transitions, in the frame the state was trained in.
         x, y = standardize(state.standardizer, obs, action, next_obs)
         return elbo_loss(state.posterior, x, y, key, params)
