@@ -331,3 +331,12 @@ def test_the_large_layout_is_the_d4rl_large_maze(env_id, cell_size):
     grid = maze_map_of(env_id)
     assert (grid.width, grid.height, grid.free_cells) == (12, 9, 46)
     assert grid.cell_size == cell_size
+
+
+def test_strategies_that_cover_as_much_are_ranked_equal_not_in_order():
+    from polyrl.reporting.coverage_section import _coverage_statements
+
+    (ranking, *_) = _coverage_statements(
+        {"polyrl": [7, 7], "gaussian": [7, 7], "ou": [5, 6]}, "free cells visited (of 7)"
+    )
+    assert ranking == "By mean, polyrl (7) = gaussian (7) > ou (5.5) (free cells visited (of 7))."

@@ -15,6 +15,7 @@ Two measures, each stated with what it is:
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -188,7 +189,12 @@ def _coverage_statements(measure: dict[str, list[float]], unit: str) -> list[str
     means = {k: float(np.mean(v)) for k, v in measure.items()}
     order = sorted(means, key=means.get, reverse=True)
     best, rest = order[0], order[1:]
-    notes = ["By mean, " + " > ".join(f"{k} ({means[k]:.3g})" for k in order) + f" ({unit})."]
+    ranking = f"{order[0]} ({means[order[0]]:.3g})"
+    for above, k in itertools.pairwise(order):
+        # Equal means as printed are "=", not ">": the order of a tie says nothing.
+        sign = "=" if f"{means[above]:.3g}" == f"{means[k]:.3g}" else ">"
+        ranking += f" {sign} {k} ({means[k]:.3g})"
+    notes = [f"By mean, {ranking} ({unit})."]
     if rest:
         lowest_best = min(measure[best])
         beaten = [k for k in rest if max(measure[k]) < lowest_best]
