@@ -144,6 +144,38 @@ def test_maze_runs_get_a_state_coverage_picture_of_their_exploration(tmp_path, t
     assert red.sum() > 50
 
 
+ROOM = ["#######", "#S....#", "#.....#", "#....G#", "#######"]
+
+
+def test_runs_of_one_env_with_other_env_kwargs_are_other_tasks(tmp_path, tiny_run):
+    """Two runs of Maze2D, one in its own maze and one in a room given as env kwargs: two
+    task sections with files of their own, each coverage counted on its own layout."""
+    from polyrl.reporting.outputs import task_slug
+    from polyrl.reporting.task_labels import task_env, task_label
+
+    for name, kwargs in (("maze", {}), ("room", {"layout": ROOM})):
+        tiny_run(
+            tmp_path / "runs" / name, env="polyrl/Maze2D-v0", env_kwargs=kwargs,
+            explorer="polyrl", seed=0, step_size=0.02, persistence_length=0.5, **TINY,
+        )  # fmt: skip
+    out = tmp_path / "report"
+    assert main(["report", str(tmp_path / "runs"), "--out", str(out)]) == 0
+    md = (out / "report.md").read_text()
+    room = task_label("polyrl/Maze2D-v0", {"layout": ROOM})
+    assert task_env(room) == ("polyrl/Maze2D-v0", {"layout": ROOM}, [])
+    assert "## polyrl/Maze2D-v0\n" in md and f"## {room}\n" in md
+    # One seed each: neither task's table counts the other's run.
+    for task in ("polyrl/Maze2D-v0", room):
+        (row,) = read_csv(out / f"{task_slug(task)}_final_returns.csv")
+        assert row["seeds"] == "1"
+    assert task_slug(room).startswith("polyrl_Maze2D-v0__") and " " not in task_slug(room)
+    # The room's map is the room's (15 free cells), not the default maze's (32).
+    from polyrl.reporting.exploration_section import task_maze_map
+
+    assert task_maze_map(room).free_cells == 15
+    assert task_maze_map("polyrl/Maze2D-v0").free_cells == 32
+
+
 # --- one run counted once, whatever the paths ---------------------------------------------
 
 

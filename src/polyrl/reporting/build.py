@@ -128,7 +128,7 @@ def _build_into(
         write_opening(doc, out, study, found, explorations)
     by_task: dict[str, list[RunRecord]] = defaultdict(list)
     for r in runs:
-        by_task[r.env].append(r)
+        by_task[r.task].append(r)
     dropped = (
         f" ({len(distinct.duplicates)} copies of runs already counted were dropped)"
         if distinct.duplicates

@@ -10,6 +10,7 @@ from typing import Any
 
 from polyrl.explore.trace import ExplorationTrace
 from polyrl.reporting.run_dirs import find_run_dirs
+from polyrl.reporting.task_labels import config_task
 from polyrl.settings.explore_config import EXPLORE_COMMAND
 from polyrl.training.run_dir import RunDirectory
 
@@ -24,6 +25,8 @@ class ExplorationRecord:
         params: the strategy's parameters, as its config.json holds them.
         steps, seed: how many env steps it took, on which run seed's streams.
         trace: what the env saw.
+        task: the task as the report groups and names it (``reporting.task_labels``):
+            ``env`` with the run's env kwargs and wrappers, where it gives any.
     """
 
     path: Path
@@ -33,12 +36,17 @@ class ExplorationRecord:
     steps: int
     seed: int
     trace: ExplorationTrace
+    task: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.task:
+            object.__setattr__(self, "task", self.env)
 
     @property
     def setting(self) -> tuple[str, str, str]:
         """(task, strategy, its parameters as canonical JSON): what it measured, so that
         the seeds of one setting are found together and matched to training runs."""
-        return self.env, self.explorer, params_key(self.params)
+        return self.task, self.explorer, params_key(self.params)
 
 
 def params_key(params: dict[str, Any]) -> str:
@@ -73,7 +81,7 @@ def read_exploration_run(path: Path) -> ExplorationRecord | None:
         )
         return ExplorationRecord(
             path, config["env"], config["explorer"], dict(config.get("explorer_params", {})),
-            int(config["steps"]), int(config.get("seed", 0)), trace,
+            int(config["steps"]), int(config.get("seed", 0)), trace, config_task(config),
         )  # fmt: skip
     except (KeyError, TypeError, ValueError) as err:
         raise ValueError(f"{path}: its config.json or exploration.npz is corrupt ({err})") from None

@@ -16,6 +16,7 @@ from polyrl.reporting.action_maps import broken_at_jumps
 from polyrl.reporting.document import Document
 from polyrl.reporting.outputs import save, slugify, write_csv
 from polyrl.reporting.run_records import RunRecord
+from polyrl.reporting.task_labels import task_env
 
 
 def exploration_figures(doc: Document, task: str, slug: str, methods: dict, out: Path) -> None:
@@ -175,9 +176,22 @@ def task_maze_map(task: str) -> MazeMap | None:
 
     Cached: a report asks once per section and per coverage run, and each answer would
     otherwise make (and for the robotics mazes compile) the env again; the grid is
-    read-only.
+    read-only. A task given env kwargs or wrappers (``reporting.task_labels``) is made
+    with them: a maze's kwargs may change its layout.
     """
-    return maze_map_of(task)
+    env_id, env_kwargs, wrappers = task_env(task)
+    if not (env_kwargs or wrappers):
+        return maze_map_of(env_id)
+    from polyrl.envs.making import make_env
+
+    try:
+        env = make_env(env_id, env_kwargs, wrappers)
+    except (ValueError, ModuleNotFoundError):
+        return None
+    try:
+        return maze_map_of(env)
+    finally:
+        env.close()
 
 
 def _planar(task: str) -> bool:

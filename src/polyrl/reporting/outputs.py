@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 from pathlib import Path
 
@@ -17,10 +18,16 @@ def slugify(label: str) -> str:
 
 
 def task_slug(task: str) -> str:
-    """A task id as a file-name part: ``polyrl/Maze2D-v0`` -> ``polyrl_Maze2D-v0``, and a
+    """A task as a file-name part: ``polyrl/Maze2D-v0`` -> ``polyrl_Maze2D-v0``, and a
     ``module:id`` one without its colon, which a Markdown link would read as a URL scheme
-    (and Windows refuses in a file name)."""
-    return task.replace("/", "_").replace(":", "_")
+    (and Windows refuses in a file name). A task given env kwargs or wrappers
+    (``reporting.task_labels``) adds 8 hex digits of its JSON's SHA-256, so that each
+    setting has files of its own and no file name holds JSON."""
+    env_id, _, given = task.partition(" ")
+    slug = env_id.replace("/", "_").replace(":", "_")
+    if given:
+        slug += "__" + hashlib.sha256(given.encode("utf-8")).hexdigest()[:8]
+    return slug
 
 
 def save(fig, path: Path) -> None:

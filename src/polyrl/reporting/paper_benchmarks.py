@@ -19,6 +19,10 @@ PAPER_MAX_RETURNS: dict[str, tuple[int, float, float]] = {
 
 
 def paper_task(env_id: str) -> str | None:
-    """The paper's task for a gymnasium id, e.g. 'Hopper-v5' -> 'Hopper'; None if absent."""
+    """The paper's task for a gymnasium id, e.g. 'Hopper-v5' -> 'Hopper'; None if absent,
+    and for a task given env kwargs or wrappers (a report's label with a space,
+    ``reporting.task_labels``), which is not the paper's task."""
+    if " " in env_id:
+        return None
     name = env_id.rpartition("/")[2].split("-")[0]
     return name if name in PAPER_MAX_RETURNS else None

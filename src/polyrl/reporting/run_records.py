@@ -23,6 +23,7 @@ import numpy as np
 from polyrl.reporting.exploration_runs import is_exploration_run
 from polyrl.reporting.run_dirs import find_run_dirs
 from polyrl.reporting.run_identity import results_digest, run_id
+from polyrl.reporting.task_labels import config_task
 from polyrl.training.idle import idle_facts
 from polyrl.training.run_dir import ACCOUNTING_COLUMNS, RunDirectory
 from polyrl.training.run_lock import is_locked
@@ -33,7 +34,7 @@ class RunRecord:
     """One completed run: what it was and what it measured."""
 
     path: Path
-    env: str
+    env: str  # the env id
     explorer: str
     agent: str
     seed: int
@@ -51,7 +52,14 @@ class RunRecord:
     # What the accounting says the run never did (``polyrl.training.idle.idle_facts``):
     # such a run is shown, but ranks nothing against the others.
     idle: tuple[str, ...] = ()
+    # The task as the report groups and names it: the env id, with its env kwargs and
+    # wrappers where the run gives any (``reporting.task_labels``); the id where not given.
+    task: str = ""
     _exploration: dict[str, np.ndarray] | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        if not self.task:
+            self.task = self.env
 
     @property
     def label(self) -> str:
@@ -161,6 +169,7 @@ def _read_run(d: Path) -> tuple[RunRecord | None, str]:
         training_episodes=episodes,
         accounting=accounting,
         idle=tuple(idle_facts(accounting)),
+        task=config_task(loop),
     ), ""
 
 

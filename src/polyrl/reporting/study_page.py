@@ -20,6 +20,7 @@ from polyrl.reporting.document import Document
 from polyrl.reporting.exploration_runs import ExplorationRecord
 from polyrl.reporting.methods import group_by_method
 from polyrl.reporting.run_records import RunRecord
+from polyrl.reporting.task_labels import task_label
 
 
 @dataclass(frozen=True)
@@ -53,10 +54,17 @@ def suite_page(suite: SuiteRuns, commands: dict[str, str], steps: int | None) ->
     # A suite with a [coverage] table opens with each strategy alone on each task.
     return StudyPage(
         paragraph,
-        goal_tasks=list(suite.envs),
+        goal_tasks=_training_tasks(suite),
         coverage_first=suite.coverage_steps > 0,
         commands=commands,
     )
+
+
+def _training_tasks(suite: SuiteRuns) -> list[str]:
+    """The tasks of the suite's training runs as the report labels them
+    (``reporting.task_labels``), in the suite's order."""
+    loops = [r.config.loop for r in suite.runs if hasattr(r.config, "loop")]
+    return list(dict.fromkeys(task_label(x.env, x.env_kwargs, x.wrappers) for x in loops))
 
 
 def write_opening(
@@ -70,10 +78,10 @@ def write_opening(
     doc.paragraph(page.paragraph)
     if page.coverage_first:
         for task, traces in coverage_by_strategy(explorations).items():
-            steps = next(e.steps for e in explorations if e.env == task)
+            steps = next(e.steps for e in explorations if e.task == task)
             state_coverage_section(doc, out, task, traces, steps)
     for task in page.goal_tasks:
-        runs = [r for r in records if r.env == task]
+        runs = [r for r in records if r.task == task]
         if runs:
             goal_episodes_section(doc, out, task, group_by_method(runs))
 
@@ -83,7 +91,7 @@ def coverage_by_strategy(explorations: list[ExplorationRecord]) -> dict[str, dic
     several settings on one task is labelled by its parameters too."""
     settings: dict[str, dict[tuple[str, str], list[ExplorationRecord]]] = defaultdict(dict)
     for e in explorations:
-        settings[e.env].setdefault(e.setting[1:], []).append(e)
+        settings[e.task].setdefault(e.setting[1:], []).append(e)
     out: dict[str, dict[str, list]] = {}
     for task, by_setting in settings.items():
         counts = defaultdict(int)
