@@ -23,12 +23,12 @@ released code (openai/vime), with the departures from that code said where they 
 Where it lives: in ``agents``, beside the JAX learners, because it is a learned model
 trained with the same tools (optax, PRNG keys passed in, ``lax.scan`` of Adam steps),
 not in ``explore``, whose strategies are numpy and which, a layer below, could not use
-the learners' pieces. Its params
-subclass ``explore.params.StrategyParams`` (a layer below ``agents``) so that defaults,
-bounds and messages read one declaration, as every strategy's do. It is not registered as
-a strategy, nor wired into a loop: that is the integration's work (the FIFO pool, training
-once it holds ``min_pool_size`` transitions, no bonus on the first batch, r + η·IG in the
-learner's rewards).
+the learners' pieces. Its params (``VimeParams``, re-exported here) are declared in
+``explore.vime`` (a layer below ``agents``, without JAX), registered there as strategy
+``vime``, so that defaults, bounds, config files and ``--help`` read one declaration, as
+every strategy's do. The loop is the integration's work (``integrations.sb3_vime``, with
+sb3-contrib's TRPO: the FIFO pool, training once it holds ``min_pool_size`` transitions,
+no bonus on the first batch, r + η·IG in the rollout's rewards).
 
 Units: IG in nats; states and actions as the env gives them (standardized inside).
 Keys: any JAX PRNG key, typed (``jax.random.key``) or raw uint32, as the learners keep.
@@ -46,109 +46,15 @@ import jax
 import jax.numpy as jnp
 import optax
 
-from polyrl.explore.params import StrategyParams, setting
+# VIME's settings are declared without JAX, beside the strategies (explore.vime).
+from polyrl.explore.vime import EXACT_UPDATES, IG_METHODS, VimeParams  # noqa: F401
 
-IG_METHODS = ("second_order", "exact")
-EXACT_UPDATES = ("newton", "adam")
 # Added to a pool's sd before dividing, as the authors' code does: a constant dimension
 # (sd 0) standardizes to 0 instead of NaN.
 _SD_FLOOR = 1e-8
 # Below this relative change of σ the KL's σ part is summed as a series: the closed form
 # d + d²/2 - log1p(d) cancels to nothing in float32 for the tiny steps IG is made of.
 _SERIES_BELOW = 1e-2
-
-
-@dataclass(frozen=True)
-class VimeParams(StrategyParams):
-    """VIME's settings; defaults from the authors' released scripts (see the notes)."""
-
-    eta: float = setting(
-        1e-3,
-        "η, the weight of the normalized information gain in r + η·IG (authors: 1e-3 on "
-        "sparse HalfCheetah, 1e-4 SwimmerGather, 0.1 MountainCar)",
-        unit="reward per unit of normalized IG",
-        low=0.0,
-    )
-    hidden_layers: int = setting(1, "hidden ReLU layers of the BNN", unit="layers", low=1, high=8)
-    hidden_units: int = setting(
-        32, "units in each hidden layer of the BNN", unit="units", low=1, high=4096
-    )
-    learning_rate: float = setting(
-        1e-3,
-        "Adam's step size on the BNN's ELBO (1e-4 in the authors' later scripts)",
-        unit="per update",
-        low=0.0, low_open=True, high=1.0,
-    )  # fmt: skip
-    prior_sd: float = setting(
-        0.5,
-        "sd of the prior N(0, sd²) on every weight, and σ of the posterior at the start",
-        unit="weight units",
-        low=0.0, low_open=True,
-    )  # fmt: skip
-    likelihood_sd: float = setting(
-        5.0,
-        "sd of the Gaussian likelihood on each standardized next-state dimension",
-        unit="pool standard deviations",
-        low=0.0, low_open=True,
-    )  # fmt: skip
-    weight_samples: int = setting(
-        10, "K, weight samples averaged in the expected log-likelihood", unit="samples", low=1
-    )
-    kl_batches: int = setting(
-        5, "n_batches, the divisor of KL[q ‖ p] in the minibatch ELBO", unit="minibatches", low=1
-    )
-    pool_size: int = setting(
-        100_000, "transitions the FIFO replay pool holds", unit="transitions", low=1
-    )
-    min_pool_size: int = setting(
-        500, "transitions in the pool before the BNN trains", unit="transitions", low=1
-    )
-    updates_per_batch: int = setting(
-        500, "Adam steps of the BNN after each batch of rollouts", unit="updates", low=1
-    )
-    minibatch_size: int = setting(
-        10, "transitions in each minibatch of the BNN's training", unit="transitions", low=1
-    )
-    step_size: float = setting(
-        0.01,
-        "λ, the step size of the second-order update φ - λ H⁻¹ g whose KL is the IG",
-        unit="dimensionless",
-        low=0.0, low_open=True,
-    )  # fmt: skip
-    queue_length: int = setting(
-        10, "batch medians of IG whose mean normalizes the bonus", unit="batches", low=1
-    )
-    ig_clip: float = setting(
-        1000.0, "largest IG of one transition, before normalization", unit="nats",
-        low=0.0, low_open=True,
-    )  # fmt: skip
-    information_gain: str = setting(
-        "second_order", "how IG is computed: its second-order form or the exact KL",
-        choices=IG_METHODS,
-    )  # fmt: skip
-    exact_update: str = setting(
-        "newton",
-        "the update of the exact IG: the step φ - λ H⁻¹ g, or Adam steps",
-        choices=EXACT_UPDATES,
-    )
-    exact_steps: int = setting(
-        1, "Adam steps on the transition for the exact IG (adam update only)", unit="steps",
-        low=1, high=100,
-    )  # fmt: skip
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        for name in ("minibatch_size", "min_pool_size"):
-            if getattr(self, name) > self.pool_size:
-                raise ValueError(
-                    f"{name} must be <= pool_size={self.pool_size} (the pool never holds "
-                    f"more), got {getattr(self, name)!r}"
-                )
-
-    @property
-    def hidden_sizes(self) -> tuple[int, ...]:
-        """The BNN's hidden widths, input to output."""
-        return (self.hidden_units,) * self.hidden_layers
 
 
 class Posterior(NamedTuple):

@@ -1,7 +1,7 @@
 """Exploration strategies behind one protocol (see ``polyrl.explore.base``)."""
 
 # Importing the strategy modules registers them.
-from polyrl.explore import gsde, noise, pink, polyrl_2021, polyrl_chain, warmup  # noqa: F401
+from polyrl.explore import gsde, noise, pink, polyrl_2021, polyrl_chain, vime, warmup  # noqa: F401
 from polyrl.explore.base import (
     Explorer,
     build_explorer,

@@ -31,8 +31,9 @@ from polyrl.checks import require_int_at_least, require_positive
 from polyrl.explore import end_episodes, explorer_names, make_explorer
 
 # These strategies judge or switch on the observation, which SB3's noise never sees; gSDE
-# is SB3's own exploration of SAC's policy, not noise added to an action.
-NOT_NOISE = ("polyrl-2021", "warmup", "gsde")
+# is SB3's own exploration of SAC's policy and VIME a bonus in the rewards, not noise
+# added to an action.
+NOT_NOISE = ("polyrl-2021", "warmup", "gsde", "vime")
 # The drop-in chain's time scale in its own terms, from the tuning study that chose the
 # suites' values (suite_files/settings/tuned-small.toml: b0 = 0.004 at Lp = 0.08 in a box
 # of width 2): a persistence Lp / b0 of 20 steps and a step b0 of 0.2% of the box's width.

@@ -19,7 +19,10 @@ Exploration (strategy parameters in the env's action units, as in polyrl's loops
   With no explorer, uniform actions. ``explorer="gsde"`` is SB3's own gSDE instead
   (``use_sde=True``, its ``sde_sample_freq``), from the first step on
   (``use_sde_at_warmup``).
-- ``sb3-trpo``: on-policy, it explores through its Gaussian policy; no explorer.
+- ``sb3-trpo``: on-policy, it explores through its Gaussian policy; with
+  ``explorer="vime"``, VIME's bonus is added to each rollout's rewards before its
+  advantages are computed (``polyrl.integrations.sb3_vime``), seeded from the run's
+  ``explorer`` stream.
 """
 
 from __future__ import annotations
@@ -30,9 +33,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import gymnasium
+import numpy as np
 import stable_baselines3
 import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.env_util import make_vec_env
 from tqdm import tqdm
 
@@ -62,6 +67,7 @@ class _Model:
     warmup: Explorer | None  # SAC's warm-up strategy, told where episodes end
     warm_steps: int  # env steps before the policy acts (phase ``random``)
     exploration: str  # what config.json says of it
+    bonus: Any = None  # TRPO's VIME bonus (sb3_vime.VimeBonus), a callback; None without
 
 
 def train_sb3(
@@ -105,12 +111,14 @@ def train_sb3(
                disable=not progress)  # fmt: skip
     recorder = RunRecorder(
         run_dir, evaluator, streams.generator("eval_env"), loop, built.warm_steps,
-        built.warmup, bar, lifecycle.stop,
+        built.warmup, bar, lifecycle.stop, bonus=built.bonus,
     )  # fmt: skip
+    # The bonus first: a rollout's rewards have their bonus before anything else reads them.
+    callback = recorder if built.bonus is None else CallbackList([built.bonus, recorder])
     model = built.model
     try:
         with lifecycle.running(lambda: model.num_timesteps, resumes_from=None):
-            model.learn(total_timesteps=loop.steps, callback=recorder, log_interval=None)
+            model.learn(total_timesteps=loop.steps, callback=callback, log_interval=None)
             lifecycle.interrupted_unless_done(model.num_timesteps, loop.steps)
             save_model(model, run_dir)
     finally:
@@ -160,11 +168,21 @@ def _build_model(
         )  # fmt: skip
         kwargs["warmup"] = warmup
     model = TRAINED[agent]("MlpPolicy", env, seed=sb3_seed, device="cpu", verbose=0, **kwargs)
+    bonus = None
+    if agent == "sb3-trpo" and explorer == "vime":
+        from polyrl.integrations.sb3_vime import VimeBonus  # JAX: imported where it runs
+
+        obs_dim = int(np.prod(env.observation_space.shape))
+        bonus = VimeBonus(config.explorer, obs_dim, low.shape[0], streams.jax_key("explorer"))
     # The steps before the policy acts: SB3's learning_starts unless random_steps is given.
     warm_steps = getattr(model, "learning_starts", 0) if random_steps is None else random_steps
     warm_steps = 0 if explorer == "gsde" else warm_steps
     return _Model(
-        model, warmup, warm_steps, _exploration(agent, explorer, params, kwargs, warm_steps)
+        model,
+        warmup,
+        warm_steps,
+        _exploration(agent, explorer, params, kwargs, warm_steps),
+        bonus,
     )
 
 
@@ -181,6 +199,11 @@ def _exploration(
         first = f"for the first {warm} steps, then SAC's own policy samples"
         warmup = f"{explorer} {params}" if explorer else "uniform random actions"
         return f"warm-up: {warmup} {first}"
+    if explorer == "vime":
+        return (
+            f"TRPO's Gaussian policy, with VIME's bonus eta * (normalized information gain) "
+            f"added to its rollouts' rewards, {params}"
+        )
     return "TRPO's Gaussian policy"
 
 

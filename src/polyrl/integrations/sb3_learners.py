@@ -118,8 +118,18 @@ SB3_LEARNERS: dict[str, LearnerDeclaration] = {
             "sb3-trpo",
             "ddpg",
             "none",
-            explorers=("none",),
-            explorers_reason="explores through its own Gaussian policy and takes no explorer",
+            explorers=("none", "vime"),
+            explorers_reason=(
+                "explores through its own Gaussian policy, with VIME's bonus in its rewards "
+                "or without"
+            ),
+            # VIME's bonus goes into TRPO's rollout rewards (integrations.sb3_vime); the
+            # off-policy learners with VIME are not implemented.
+            own_explorers=("vime",),
+            own_reasons={
+                "vime": "adds its bonus to the rewards of sb3-trpo's rollouts (VIME with "
+                "DDPG, TD3 or SAC is not implemented)"
+            },
             refused_loop={**_REFUSED_LOOP, **_REFUSED_TRPO_LOOP},
             refused_agent=_REFUSED_TRPO_AGENT,
         ),

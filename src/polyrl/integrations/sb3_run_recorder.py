@@ -45,6 +45,9 @@ class RunRecorder(BaseCallback):
         bar: the progress bar.
         stop: set by SIGINT or SIGTERM (``polyrl.training.lifecycle``): SB3's loop stops
             at the next step.
+        bonus: a reward bonus among the run's callbacks (VIME's,
+            ``polyrl.integrations.sb3_vime.VimeBonus``), whose latest figures go into the
+            rows and whose model updates into the accounting; None without one.
     """
 
     def __init__(
@@ -57,8 +60,10 @@ class RunRecorder(BaseCallback):
         warmup: Explorer | None,
         bar: tqdm,
         stop: StopRequest,
+        bonus: Any = None,
     ) -> None:
         super().__init__()
+        self.bonus = bonus
         self.bar = bar
         self.run_dir = run_dir
         self.evaluator = evaluator
@@ -141,6 +146,7 @@ class RunRecorder(BaseCallback):
             "first_actor_update": self.first_actor_update,
             **{f"steps_{p}": steps.get(p, 0) for p in PHASES},
             "invalid_actions": 0,
+            "model_updates": 0 if self.bonus is None else self.bonus.model_updates,
         }
 
     def _log_row(self, evaluated: bool) -> None:
@@ -161,6 +167,7 @@ class RunRecorder(BaseCallback):
                 "actor_loss": losses.get("train/actor_loss"),
                 "sps": (step - step0) / max(busy, 1e-9),
                 "wall_time": time.perf_counter() - self.started,
+                **({} if self.bonus is None else self.bonus.metrics()),
                 **self.accounting(),
             }
         )

@@ -17,7 +17,8 @@ its twin learner would use (``polyrl.integrations.sb3_learners``):
     explorer and its parameters       DDPG and TD3: the action noise, in action units;
                                       SAC: its warm-up in place of uniform actions
 
-TRPO takes gamma, hidden_sizes, critic_lr (its value function's rate) and batch_size.
+TRPO takes gamma, hidden_sizes, critic_lr (its value function's rate) and batch_size;
+with explorer vime, VIME's settings go to its bonus (``polyrl.integrations.sb3_vime``).
 Evaluation (eval_every, eval_episodes, eval_max_steps) and logging (log_every) are
 polyrl's own, as in a JAX run. What is left over is listed by
 ``sb3_learners.not_applied``.
@@ -38,8 +39,9 @@ class SB3Arguments:
 
     Attributes:
         hyperparams: keyword arguments of the SB3 class.
-        explorer: the polyrl strategy (DDPG, TD3: the action noise; SAC: the warm-up);
-            None where the learner explores with its own policy alone.
+        explorer: the polyrl strategy (DDPG, TD3: the action noise; SAC: the warm-up;
+            TRPO: ``vime``, the bonus in its rewards); None where the learner explores
+            with its own policy alone.
         explorer_params: its parameters.
     """
 
@@ -60,6 +62,8 @@ def sb3_arguments(config: TrainConfig) -> SB3Arguments:
     }
     if agent == "sb3-trpo":
         kwargs["learning_rate"] = learner.critic_lr
+        if loop.explorer == "vime":  # VIME's bonus in its rewards (sb3_vime)
+            return SB3Arguments(kwargs, "vime", dataclasses.asdict(config.explorer))
         return SB3Arguments(kwargs, None, {})
     kwargs["learning_rate"] = learner.critic_lr  # the one rate: sb3_learners.one_learning_rate
     kwargs.update(

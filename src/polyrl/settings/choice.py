@@ -82,10 +82,10 @@ def _check_strategy(learner: LearnerDeclaration, explorer: str) -> None:
     """Refuse a strategy the learner does not run, or one that exists inside another."""
     owner = owner_of(explorer)
     if owner is not None and owner.name != learner.name:
+        what = owner.own_reasons.get(explorer, f"is {owner.name}'s own exploration")
         raise ValueError(
-            f"explorer {explorer!r} is {owner.name}'s own exploration and runs with agent "
-            f"{owner.name} only, not with {learner.name}; use --agent {owner.name}, or "
-            "another explorer"
+            f"explorer {explorer!r} {what} and runs with agent {owner.name} only, not with "
+            f"{learner.name}; use --agent {owner.name}, or another explorer"
         )
     if learner.explorers is not None and explorer not in learner.explorers:
         allowed = " or ".join(learner.explorers)

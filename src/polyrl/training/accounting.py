@@ -37,4 +37,5 @@ def accounting(run: RunState, invalid_actions: int) -> dict[str, Any]:
         "first_actor_update": run.first_actor_update,
         **{f"steps_{p}": run.phase_steps.get(p, 0) for p in PHASES},
         "invalid_actions": invalid_actions,
+        "model_updates": 0,  # polyrl's loops train no dynamics model
     }

@@ -94,6 +94,12 @@ METRICS_COLUMNS = (
     "actor_loss",  # nan where only the critic was trained
     "sps",  # env steps per second over the interval, jit compilation and evaluation excluded
     "wall_time",  # seconds since the run first started, across resumes
+    # A reward bonus's (VIME's, ``polyrl.integrations.sb3_vime``), its last rollout's; blank
+    # where the run has none:
+    "bonus_mean",  # mean η·(normalized IG) added to the rollout's rewards, reward units
+    "bonus_normalizer",  # the mean of the queued IG medians the IG was divided by, nats
+    "model_loss",  # the dynamics model's minibatch loss (negative ELBO) after training, nats
+    "bonus_seconds",  # seconds the bonus cost per env step (collection, IG, training)
     # The accounting (``ACCOUNTING_COLUMNS``), cumulative since the run started:
     "actor_updates",  # actor gradient steps
     "critic_updates",  # critic gradient steps (Algorithm 1's exploration phase included)
@@ -103,13 +109,14 @@ METRICS_COLUMNS = (
     "steps_random",  # env steps of uniform random actions (the plain loop's random_steps)
     "steps_train",  # env steps of the plain loop's strategy
     "invalid_actions",  # episodes ended at an invalid action (a chain out of the box)
+    "model_updates",  # Adam steps of a bonus's dynamics model (VIME's BNN); 0 without one
 )
 ACCOUNTING_COLUMNS = METRICS_COLUMNS[METRICS_COLUMNS.index("actor_updates") :]
 # The env-step phases, as the ``phase`` column and the steps_* columns name them.
 PHASES = ("explore", "policy", "random", "train")
 # Columns that measure the machine rather than the run: they differ between two runs of
 # the same seed, everything else matches exactly.
-TIMING_COLUMNS = ("sps", "wall_time")
+TIMING_COLUMNS = ("sps", "wall_time", "bonus_seconds")
 
 STATES = ("running", "completed", "interrupted", "failed")
 
