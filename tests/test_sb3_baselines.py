@@ -116,7 +116,7 @@ def test_same_seed_same_metrics(tmp_path, metrics_rows):
     [
         ({"agent": "sb3-td4"}, "did you mean 'sb3-td3'"),
         ({"actor_lr": 1e-3, "critic_lr": 3e-4}, "one learning rate"),
-        ({"agent": "sb3-trpo", "explorer": "polyrl"}, "takes no explorer"),
+        ({"agent": "sb3-trpo", "explorer": "polyrl"}, "set explorer to none or vime"),
         ({"agent": "sb3-trpo", "learning_starts": 10}, "sb3-trpo cannot take these settings"),
         ({"explorer": "polyrll"}, "did you mean 'polyrl'"),
         ({"steps": 0}, "steps must be an integer >= 1"),
