@@ -30,6 +30,7 @@ _SHOWN = (
     ("steps_random", "uniform random steps"),
     ("steps_train", "plain-loop steps"),
     ("invalid_actions", "episodes ended at invalid actions"),
+    ("model_updates", "dynamics-model updates (VIME's BNN)"),
 )
 
 
