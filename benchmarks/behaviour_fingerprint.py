@@ -26,9 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from polyrl.training.run_dir import RunDirectory
-
-TIMING_COLUMNS = ("sps", "wall_time")
+from polyrl.training.run_dir import RunDirectory, result_cells
 
 # name -> extra polyrl train arguments (fast preset, 3000 steps, seed 0)
 RUNS = {
@@ -62,9 +60,7 @@ def _digest(*parts: bytes) -> str:
 
 def metrics_digest(path: Path) -> str:
     with open(path, newline="") as f:
-        rows = [
-            {k: v for k, v in row.items() if k not in TIMING_COLUMNS} for row in csv.DictReader(f)
-        ]
+        rows = [result_cells(row) for row in csv.DictReader(f)]
     return _digest(json.dumps(rows, sort_keys=True).encode())
 
 

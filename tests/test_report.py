@@ -357,3 +357,15 @@ def test_a_run_killed_while_running_is_reported_as_interrupted(runs, tmp_path, c
         f"polyrl report: skipped {killed}: run interrupted (its process died while running; "
         "--resume continues it)"
     ) in capsys.readouterr().err
+
+
+def test_a_run_recorded_before_the_bonus_columns_is_the_same_result_after_them():
+    """metrics.csv rows without the bonus and model columns, and the same rows with them
+    at the values a run without a bonus writes, are one result; a bonus run's are not."""
+    from polyrl.reporting.run_identity import results_digest
+
+    old = [{"env_step": "1000", "eval_return": "-3.5", "sps": "10"}]
+    new = [{**old[0], "sps": "12", "bonus_mean": "", "model_loss": "", "model_updates": "0"}]
+    assert results_digest(old) == results_digest(new)
+    trained = [{**new[0], "bonus_mean": "0.01", "model_updates": "500"}]
+    assert results_digest(trained) != results_digest(new)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from polyrl.training.run_dir import TIMING_COLUMNS
+from polyrl.training.run_dir import result_cells
 
 if TYPE_CHECKING:
     from polyrl.reporting.run_records import RunRecord
@@ -35,8 +35,10 @@ def run_id(config: Mapping[str, Any]) -> str:
 
 
 def results_digest(rows: Sequence[Mapping[str, str]]) -> str:
-    """16 hex digits of the SHA-256 of metrics.csv's rows without the timing columns."""
-    kept = [{k: v for k, v in row.items() if k not in TIMING_COLUMNS} for row in rows]
+    """16 hex digits of the SHA-256 of metrics.csv's rows as results
+    (``training.run_dir.result_cells``: no timing columns, no later column at its absent
+    value)."""
+    kept = [result_cells(row) for row in rows]
     text = json.dumps(kept, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
 

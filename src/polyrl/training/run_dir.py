@@ -30,7 +30,7 @@ import platform
 import re
 import shutil
 import traceback
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -117,6 +117,22 @@ PHASES = ("explore", "policy", "random", "train")
 # Columns that measure the machine rather than the run: they differ between two runs of
 # the same seed, everything else matches exactly.
 TIMING_COLUMNS = ("sps", "wall_time", "bonus_seconds")
+# Columns added after runs were first recorded, with the value a run writes that has
+# nothing of theirs (no reward bonus, no dynamics model). A run's results leave such a
+# cell out (``result_cells``), so that one run trained before the column existed and
+# again after it is one result, as the digests and fingerprints of its rows say.
+ABSENT_VALUES = {"bonus_mean": "", "bonus_normalizer": "", "model_loss": "", "model_updates": "0"}
+
+
+def result_cells(row: Mapping[str, str]) -> dict[str, str]:
+    """A metrics.csv row as its results: without the timing columns, and without the
+    later columns at their absent values (``ABSENT_VALUES``)."""
+    return {
+        k: v
+        for k, v in row.items()
+        if k not in TIMING_COLUMNS and not (k in ABSENT_VALUES and v == ABSENT_VALUES[k])
+    }
+
 
 STATES = ("running", "completed", "interrupted", "failed")
 
