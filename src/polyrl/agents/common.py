@@ -52,13 +52,21 @@ def raw_key(key: jax.Array) -> jax.Array:
 
 
 def td_target(
-    reward: jax.Array, terminated: jax.Array, gamma: float, next_value: jax.Array
+    reward: jax.Array,
+    terminated: jax.Array,
+    gamma: float,
+    next_value: jax.Array,
+    reward_scale: float = 1.0,
 ) -> jax.Array:
-    """r + gamma * (1 - terminated) * V(s'), all (B,).
+    """reward_scale * r + gamma * (1 - terminated) * V(s'), all (B,).
 
     Only termination stops the bootstrap: a transition cut by a time limit keeps its
-    ``next_value``, since the state it reached is not terminal.
+    ``next_value``, since the state it reached is not terminal. ``reward_scale`` is static
+    (the learner's config): at 1.0 the reward enters as it is, with no multiplication, so
+    that an unscaled learner computes exactly what it did before the setting existed.
     """
+    if reward_scale != 1.0:
+        reward = reward_scale * reward
     return reward + gamma * (1.0 - terminated) * next_value
 
 

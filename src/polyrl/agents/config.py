@@ -47,6 +47,15 @@ def _validate_common(config: DDPGConfig | TD3Config | SACConfig) -> None:
     object.__setattr__(
         config, "batch_size", require_int_at_least("batch_size", config.batch_size, 1)
     )
+    scale = require_positive("reward_scale", config.reward_scale)
+    object.__setattr__(config, "reward_scale", float(scale))
+
+
+# The factor on the reward in the critic's target, y = reward_scale * r + gamma * ...: the
+# authors' PolyRL-DDPG ran rllab's DDPG, whose scale_reward is 0.01. Unitless, > 0; 1.0 (no
+# scaling) is every learner's reference and is left out of config.json (TrainConfig.to_dict).
+# Only the learner sees it: the logged returns are the env's own.
+DEFAULT_REWARD_SCALE = 1.0
 
 
 @dataclass(frozen=True)
@@ -65,6 +74,7 @@ class DDPGConfig:
     gamma: float = 0.99  # discount, the paper's
     tau: float = 0.001  # soft target update rate, the paper's
     batch_size: int = 64  # the paper's minibatch size for low-dimensional inputs
+    reward_scale: float = DEFAULT_REWARD_SCALE  # the paper's rewards unscaled
 
     def __post_init__(self) -> None:
         _validate_common(self)
@@ -95,6 +105,7 @@ class TD3Config:
     policy_delay: int = 2  # critic updates per actor (and target) update
     target_noise: float = 0.2  # std of the smoothing noise on the target action
     target_noise_clip: float = 0.5  # the smoothing noise is clipped to +-this
+    reward_scale: float = DEFAULT_REWARD_SCALE
 
     def __post_init__(self) -> None:
         _validate_common(self)
@@ -127,6 +138,7 @@ class SACConfig:
     initial_alpha: float = 1.0  # as Stable-Baselines3's "auto" entropy coefficient
     # None means -action_dim, the paper's heuristic.
     target_entropy: float | None = None
+    reward_scale: float = DEFAULT_REWARD_SCALE
 
     def __post_init__(self) -> None:
         _validate_common(self)
@@ -204,4 +216,6 @@ SETTING_HELP: dict[str, str] = {
     "target_noise_clip": "TD3: clip of the target policy smoothing noise",
     "initial_alpha": "SAC: initial entropy temperature",
     "target_entropy": "SAC: target entropy (default -action_dim)",
+    "reward_scale": "factor on the reward in the critic's target (unitless, > 0; the logged "
+    "returns stay the env's)",
 }

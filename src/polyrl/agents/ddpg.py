@@ -2,7 +2,7 @@
 
 One update, as in the paper's Algorithm 1:
 
-    y      = r + gamma * (1 - terminated) * Q'(s', mu'(s'))       # target networks
+    y      = c r + gamma * (1 - terminated) * Q'(s', mu'(s'))     # c: reward_scale (1)
     critic ← Adam step on mean (Q(s, a) - y)^2
     actor  ← Adam step on -mean Q(s, mu(s))                       # through the new critic
     Q', mu' ← tau * online + (1 - tau) * target                   # soft target updates
@@ -50,7 +50,7 @@ def _critic_step(state: DDPGState, batch: Batch) -> tuple[DDPGState, dict]:
     actor, critic = deterministic_actor(state.spec, config), _critic(config)
     next_action = actor.apply(state.actor_target, batch.next_obs)
     next_q = critic.apply(state.critic_target, batch.next_obs, next_action)
-    target = td_target(batch.reward, batch.terminated, config.gamma, next_q)
+    target = td_target(batch.reward, batch.terminated, config.gamma, next_q, config.reward_scale)
     critic_params, critic_opt, loss, q = fit_critic(
         critic, config.critic_lr, state.critic_params, state.critic_opt, batch, target
     )

@@ -5,7 +5,7 @@ Log-probabilities are those of tanh(u) in [-1, 1]^d (as in Stable-Baselines3), s
 target entropy -action_dim means the same for every box. One update:
 
     a', log p' ~ pi(s')                                                   # current policy
-    y      = r + gamma * (1 - terminated) * (min_i Q_i'(s', a') - alpha log p')
+    y      = c r + gamma * (1 - terminated) * (min_i Q_i'(s', a') - alpha log p')  # c: reward_scale
     critic ← Adam step on sum_i mean (Q_i(s, a) - y)^2
     actor  ← Adam step on mean (alpha log p(a~|s) - min_i Q_i(s, a~)),  a~ ~ pi(s)
     alpha  ← Adam step on log alpha, loss -mean log alpha (log p(a~|s) + target_entropy)
@@ -136,7 +136,13 @@ def _critic_step(state: SACState, batch: Batch) -> tuple[SACState, dict]:
     alpha = jnp.exp(state.log_alpha)
     next_action, next_logp = _sample(state, state.actor_params, batch.next_obs, next_key)
     next_q = critic.apply(state.critic_target, batch.next_obs, next_action).min(axis=0)
-    target = td_target(batch.reward, batch.terminated, config.gamma, next_q - alpha * next_logp)
+    target = td_target(
+        batch.reward,
+        batch.terminated,
+        config.gamma,
+        next_q - alpha * next_logp,
+        config.reward_scale,
+    )
     critic_params, critic_opt, loss, q = fit_critic(
         critic, config.critic_lr, state.critic_params, state.critic_opt, batch, target
     )

@@ -3,7 +3,7 @@
 One update, as in the authors' reference implementation:
 
     a'     = clip(mu'(s') + clip(N(0, sigma), -c, c) * half_width, low, high)  # smoothing
-    y      = r + gamma * (1 - terminated) * min(Q1'(s', a'), Q2'(s', a'))      # twin minimum
+    y      = c r + gamma * (1 - terminated) * min(Q1'(s', a'), Q2'(s', a'))    # c: reward_scale
     critic ← Adam step on sum_i mean (Q_i(s, a) - y)^2
     every policy_delay-th update:
         actor  ← Adam step on -mean Q1(s, mu(s))
@@ -61,7 +61,7 @@ def _critic_step(state: TD3State, batch: Batch) -> tuple[TD3State, dict]:
         jnp.asarray(spec.action_high, jnp.float32),
     )
     next_q = critic.apply(state.critic_target, batch.next_obs, next_action).min(axis=0)
-    target = td_target(batch.reward, batch.terminated, config.gamma, next_q)
+    target = td_target(batch.reward, batch.terminated, config.gamma, next_q, config.reward_scale)
     critic_params, critic_opt, loss, q = fit_critic(
         critic, config.critic_lr, state.critic_params, state.critic_opt, batch, target
     )

@@ -32,6 +32,11 @@ _REFUSED_TRPO_LOOP = {
     for k in ("buffer_size", "learning_starts", "random_steps", "train_every", "updates_per_step")
 }
 _REFUSED_TRPO_AGENT = {"actor_lr": "TRPO's actor takes a trust-region step", "tau": _ON_POLICY}
+# Learner settings no SB3 learner has a name for; refused where given explicitly, listed
+# as not applied where a preset sets them (the paper preset's reward scale).
+_REFUSED_AGENT = {
+    "reward_scale": "SB3 learns from the env's reward as it is (polyrl does not wrap it)",
+}
 # Bookkeeping an SB3 run does not do; never an error, always listed.
 _BOOKKEEPING = {
     "checkpoint_every": "SB3 runs write no checkpoint",
@@ -64,7 +69,10 @@ def not_applied(config: dict[str, Any]) -> list[str]:
     declared = SB3_LEARNERS[agent]
     refused = {**declared.refused_loop, **_BOOKKEEPING}
     lines = [f"{k} = {loop[k]!r}: {why}" for k, why in refused.items()]
-    lines += [f"{k} = {learner[k]!r}: {why}" for k, why in declared.refused_agent.items()]
+    # A setting left out of config.json at its default (reward_scale) is not listed.
+    lines += [
+        f"{k} = {learner[k]!r}: {why}" for k, why in declared.refused_agent.items() if k in learner
+    ]
     if agent == "sb3-trpo":
         lines += [
             f"{k} = {v!r}: TRPO has no such setting"
@@ -91,6 +99,7 @@ def not_applied(config: dict[str, Any]) -> list[str]:
 
 def _declare(name: str, twin: str, explorer: str, **more: Any) -> LearnerDeclaration:
     more.setdefault("refused_loop", _REFUSED_LOOP)
+    more["refused_agent"] = {**_REFUSED_AGENT, **more.get("refused_agent", {})}
     return LearnerDeclaration(
         name=name,
         family=SB3,

@@ -19,8 +19,9 @@ its twin learner would use (``polyrl.integrations.sb3_learners``):
 
 TRPO takes gamma, hidden_sizes, critic_lr (its value function's rate) and batch_size.
 Evaluation (eval_every, eval_episodes, eval_max_steps) and logging (log_every) are
-polyrl's own, as in a JAX run. What is left over is listed by
-``sb3_learners.not_applied``.
+polyrl's own, as in a JAX run. ``reward_scale`` has no SB3 name: refused where a file
+or a flag gives it, listed as not applied where the preset sets it (``paper``'s 0.01).
+What is left over is listed by ``sb3_learners.not_applied``.
 """
 
 from __future__ import annotations

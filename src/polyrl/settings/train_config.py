@@ -7,7 +7,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from polyrl.agents.config import LearnerConfig, config_for
+from polyrl.agents.config import DEFAULT_REWARD_SCALE, LearnerConfig, config_for
 from polyrl.checks import unknown_name_message
 from polyrl.explore.base import make_params
 from polyrl.explore.params import StrategyParams
@@ -40,6 +40,10 @@ class TrainConfig:
         """Plain JSON-able data; ``from_dict`` inverts it."""
         agent = dataclasses.asdict(self.agent)
         agent = {k: list(v) if isinstance(v, tuple) else v for k, v in agent.items()}
+        if agent["reward_scale"] == DEFAULT_REWARD_SCALE:
+            # An unscaled learner keeps the config.json it had before reward_scale existed,
+            # so that those runs resume and compare equal to it.
+            del agent["reward_scale"]
         loop = dataclasses.asdict(self.loop)
         if not loop["env_kwargs"]:
             # A run with none keeps the config.json it had before env_kwargs existed, so
