@@ -25,10 +25,15 @@ def test_paper_preset_is_the_papers_chain_and_polyrl_preset_corrects_it():
     assert (paper.calibrate, paper.boundary) == (False, "restart")
     assert (corrected.calibrate, corrected.boundary) == (True, "reflect")
     assert (fast.calibrate, fast.boundary) == (True, "reflect")
-    # Everything else of the two is the paper's.
-    assert {k: v for k, v in asdict(paper).items() if k not in ("calibrate", "boundary")} == {
-        k: v for k, v in asdict(corrected).items() if k not in ("calibrate", "boundary")
-    }
+    # The paper's Lp and b0 in both; σ of the bond angle, on which the paper is silent, is
+    # the authors' code's 0.1 rad in paper and polyrl's 0.05 rad in polyrl and fast.
+    assert (paper.angle_std, corrected.angle_std, fast.angle_std) == (0.1, 0.05, 0.05)
+    chains = [
+        {k: v for k, v in asdict(c).items() if k not in ("calibrate", "boundary", "angle_std")}
+        for c in (paper, corrected, fast)
+    ]
+    assert chains[0] == chains[1] == chains[2]
+    assert (paper.persistence_length, paper.step_size) == (0.08, 0.0004)
 
 
 def test_an_invalid_action_ends_the_episode_before_it_is_applied():

@@ -19,9 +19,31 @@ def test_paper_preset_holds_every_number_of_the_paper() -> None:
     assert loop.eval_max_steps == 1_000
     assert (agent.batch_size, agent.actor_lr, agent.critic_lr) == (32, 1e-3, 1e-3)
     assert agent.gamma == 0.99
-    # Where the paper is silent: the DDPG paper's networks and soft update rate.
-    assert agent.hidden_sizes == (400, 300) and agent.tau == 0.001
     assert (chain.persistence_length, chain.step_size) == (0.08, 0.0004)
+    assert (chain.calibrate, chain.boundary) == (False, "restart")
+    # Where the paper is silent, the authors' code: (32, 32) networks, τ = 0.001, rewards
+    # scaled by 0.01 (rllab's DDPG) and σ = 0.1 rad of the bond angle.
+    assert agent.hidden_sizes == (32, 32) and agent.tau == 0.001
+    assert agent.reward_scale == 0.01
+    assert chain.angle_std == 0.1
+
+
+def test_polyrl_and_fast_presets_keep_their_values_of_before_paper_followed_the_code() -> None:
+    polyrl = resolve_config(get_preset("polyrl"))
+    assert polyrl.agent.hidden_sizes == (400, 300) and polyrl.agent.tau == 0.001
+    assert (polyrl.agent.batch_size, polyrl.agent.actor_lr) == (32, 1e-3)
+    assert polyrl.agent.reward_scale == 1.0 and polyrl.explorer.angle_std == 0.05
+    fast = resolve_config(get_preset("fast"))
+    assert fast.agent.hidden_sizes == (256, 256) and fast.agent.tau == 0.005
+    assert fast.agent.batch_size == 128
+    assert fast.agent.reward_scale == 1.0 and fast.explorer.angle_std == 0.05
+    # Their loops are the paper's, fast's shortened.
+    assert asdict(polyrl.loop) == asdict(resolve_config(get_preset("paper")).loop)
+    assert (fast.loop.steps, fast.loop.exploration_steps, fast.loop.policy_steps) == (
+        100_000,
+        2_000,
+        3_000,
+    )
 
 
 def test_preset_is_overridden_by_file_which_is_overridden_by_command_line(tmp_path) -> None:

@@ -48,6 +48,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="continue the run in DIR from its last checkpoint (takes no other settings)",
     )
     p.add_argument("--force", action="store_true", help="overwrite the run already in --out")
+    p.add_argument(
+        "--print-config",
+        action="store_true",
+        help="print the run's resolved settings as a config file, each with its source (the "
+        "paper preset's: the paper's text, the authors' code or ours), and train nothing",
+    )
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     _add_tracking(p)
     loop = p.add_argument_group("loop settings (defaults shown per preset)")
@@ -118,6 +124,8 @@ def _train(args: argparse.Namespace) -> int:
     from polyrl.settings.config_file import load_track_table
 
     values = _given_settings(args)
+    if args.print_config:
+        return _print_config(args, values)
     if args.resume is not None:
         if values or args.config is not None or args.out is not None or args.force:
             raise ValueError(
@@ -142,6 +150,19 @@ def _train(args: argparse.Namespace) -> int:
     if result.sps is not None:
         summary += f", {result.sps:.0f} steps/s"
     print(summary)
+    return 0
+
+
+def _print_config(args: argparse.Namespace, values: dict[str, dict[str, Any]]) -> int:
+    """Print the settings a run of these options would have, and their sources."""
+    from polyrl.settings import get_preset, resolve_config
+    from polyrl.settings.provenance import config_toml
+
+    if args.resume is not None:
+        raise ValueError("--print-config shows a new run's settings; drop --resume")
+    file_values = load_toml(args.config) if args.config is not None else None
+    config = resolve_config(get_preset(args.preset), file_values, values)
+    print(config_toml(config, args.preset, file_values, values), end="")
     return 0
 
 
