@@ -1,11 +1,13 @@
-"""The persistence length each preset's chain has: ``paper`` (the paper's θ̄ and restart
-boundary) against ``polyrl`` (calibrated θ̄, reflected at the walls).
+"""The persistence length each preset's chain has: ``paper`` (the authors' code's θ̄ and
+σ, the paper's restart at the walls) against ``polyrl`` (calibrated θ̄, reflected at the
+walls).
 
-Walks the chain of each preset's ``polyrl`` values (b0 = 0.0004, Lp = 0.08, σ = 0.05) in
-Hopper's action box [-1, 1]^3 for one exploration phase (E = 20000 steps), over 10 seeds,
-and measures Lp with ``polyrl.diagnostics.persistence_length`` on the stretches between
-wall restarts (a restart's jump to a new A_0 is no bond of the chain). The unbounded
-calibrated chain is shown for reference. Figures are quoted in README.md.
+Walks the chain of each preset's ``polyrl`` values (b0 = 0.0004, Lp = 0.08; σ = 0.1 rad in
+``paper``, the authors' code's, and 0.05 in ``polyrl``) in Hopper's action box [-1, 1]^3
+for one exploration phase (E = 20000 steps), over 10 seeds, and measures Lp with
+``polyrl.diagnostics.persistence_length`` on the stretches between wall restarts (a
+restart's jump to a new A_0 is no bond of the chain). The unbounded calibrated chain is
+shown for reference. Figures are quoted in README.md.
 
     python benchmarks/preset_chains.py
 """
