@@ -93,7 +93,8 @@ def test_print_config_of_another_preset_names_the_preset(capsys):
     lines = out.splitlines()
     assert "hidden_sizes = [256, 256]  # preset fast" in lines
     assert "batch_size = 64  # command line" in lines
-    assert "reward_scale = 1.0  # default" in lines
+    # As in its config.json, an unscaled reward_scale is left out.
+    assert not any(line.startswith("reward_scale") for line in lines)
     assert not any(f"# {kind}:" in out for kind in SOURCE_KINDS)
 
 

@@ -79,9 +79,12 @@ def config_toml(
     given: Sections | None = None,
 ) -> str:
     """The resolved ``config`` as a config file, each setting's source beside it as a
-    comment (``config_sources``). Read back with ``--config`` (over the same preset) it
-    gives the same run: the learner and the strategy are the [agent] and [explorer]
-    tables' names, and a setting without a value (None) is a comment."""
+    comment (``config_sources``). It holds what the run's config.json would hold
+    (``TrainConfig.to_dict``: a setting left out there at its default, as an unscaled
+    ``reward_scale`` or empty ``env_kwargs``, is left out here too). Read back with
+    ``--config`` (over the same preset) it gives the same run: the learner and the
+    strategy are the [agent] and [explorer] tables' names, and a setting without a value
+    (None) is a comment."""
     sources = config_sources(config, preset, file_values, given)
     lines = [
         f"# The settings of a run of preset {preset!r}, each with its source: the",
@@ -89,19 +92,16 @@ def config_toml(
         "# own values say paper (its text), authors' code (where the text is silent) or",
         "# ours (where both are), with the words or the reason.",
     ]
-    loop = {f.name: getattr(config.loop, f.name) for f in dataclasses.fields(config.loop)}
-    wrappers = loop.pop("wrappers")
+    written = config.to_dict()
+    loop = dict(written["loop"])
+    wrappers = loop.pop("wrappers", [])
     agent, explorer = loop.pop("agent"), loop.pop("explorer")
     for name, value in loop.items():
         lines.append(_line(name, value, sources[f"loop.{name}"]))
-    for section, name, part in (
-        ("agent", agent, config.agent),
-        ("explorer", explorer, config.explorer),
-    ):
+    for section, name in (("agent", agent), ("explorer", explorer)):
         lines += ["", f"[{section}]", _line("name", name, sources[f"loop.{section}"])]
-        for field in dataclasses.fields(part):
-            value = getattr(part, field.name)
-            lines.append(_line(field.name, value, sources[f"{section}.{field.name}"]))
+        for key, value in written[section].items():
+            lines.append(_line(key, value, sources[f"{section}.{key}"]))
     for wrapper in wrappers:
         lines += ["", "[[wrapper]]", f"name = {_toml(wrapper['name'])}"]
         lines.append(f"kwargs = {_toml(wrapper.get('kwargs', {}))}")
