@@ -130,3 +130,22 @@ def test_an_unscaled_run_writes_the_config_json_of_before():
         "batch_size": 128,
     }
     assert type(config).from_dict(written) == config  # and it reads back as the same run
+
+
+@pytest.mark.parametrize("agent", ["sb3-ddpg", "sb3-td3", "sb3-sac", "sb3-trpo"])
+def test_sb3_learners_refuse_a_given_reward_scale_and_list_the_presets_as_not_applied(agent):
+    from polyrl.settings.learners import declaration
+
+    explorer = "none" if agent in ("sb3-sac", "sb3-trpo") else "gaussian"
+    loop = {"env": "Pendulum-v1", "agent": agent, "explorer": explorer}
+    with pytest.raises(ValueError, match=r"cannot take these settings.*reward_scale"):
+        resolve_config(get_preset("fast"), given={"loop": loop, "agent": {"reward_scale": 0.5}})
+    written = resolve_config(get_preset("paper"), given={"loop": loop}).to_dict()
+    lines = declaration(agent).not_applied(written)
+    assert [line for line in lines if line.startswith("reward_scale")] == [
+        "reward_scale = 0.01: SB3 learns from the env's reward as it is (polyrl does not wrap it)"
+    ]
+    unscaled = resolve_config(get_preset("fast"), given={"loop": loop}).to_dict()
+    assert not any(
+        line.startswith("reward_scale") for line in declaration(agent).not_applied(unscaled)
+    )
