@@ -91,9 +91,9 @@ class TD3Config:
     where polyrl's ``learning_starts`` is a setting of its own; its exploration noise of
     σ = 0.1 is the ``gaussian`` strategy's default. A preset overrides these defaults
     where it sets a field (``paper`` and ``fast`` set the widths, rates, τ and batch size
-    of every learner, ``paper`` its reward scale too). ``target_noise`` and ``target_noise_clip`` are in units of the
-    action box's half-width, as the reference implementation scales them by
-    ``max_action``.
+    of every learner, ``paper`` its reward scale too). ``target_noise`` and
+    ``target_noise_clip`` are in units of the action box's half-width, as the reference
+    implementation scales them by ``max_action``.
     """
 
     hidden_sizes: tuple[int, ...] = (256, 256)
