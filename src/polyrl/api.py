@@ -268,13 +268,19 @@ def tune(
     return run_tune(spec, where, execution)
 
 
-def report(*paths: str | os.PathLike, out: str | os.PathLike = "report") -> Any:
+def report(
+    *paths: str | os.PathLike,
+    out: str | os.PathLike = "report",
+    success_thresholds: dict[str, float] | None = None,
+) -> Any:
     """Figures, tables and statistics of run and sweep directories (``polyrl report``);
     returns what it wrote (``html`` and ``markdown`` paths) and the runs it left out or
-    flagged (``polyrl.reporting.build.BuiltReport``)."""
+    flagged (``polyrl.reporting.build.BuiltReport``). ``success_thresholds`` (task ->
+    return) gives tasks the success threshold the report counts seeds against, over
+    polyrl's own (``polyrl.reporting.success``)."""
     from polyrl.reporting.build import build_report
 
-    return build_report([Path(p) for p in paths], Path(out))
+    return build_report([Path(p) for p in paths], Path(out), success_thresholds=success_thresholds)
 
 
 def load(path: str | os.PathLike, policy: str = "final") -> Any:

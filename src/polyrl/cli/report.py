@@ -16,15 +16,25 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("paths", nargs="+", type=Path, help="run directories and sweep directories")
     # A string, not a Path: Path("") would turn an empty --out into the current folder.
     p.add_argument("--out", default="report", help="output folder")
+    p.add_argument(
+        "--success-threshold",
+        action="append",
+        metavar="TASK=VALUE",
+        help="a task's success threshold: a run reached it when its return is at least "
+        "VALUE (repeat for several tasks; over polyrl's own, return > 0 on the sparse "
+        "tasks and the mazes)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     # Imported here, not at the top: `polyrl --help` builds every command's options and
     # must not wait for matplotlib.
     from polyrl.reporting.build import build_report
+    from polyrl.reporting.success import parse_success_thresholds
 
     out = require_output_dir("--out", args.out)
-    report = build_report(list(args.paths), out)
+    thresholds = parse_success_thresholds(args.success_threshold)  # refused: ValueError
+    report = build_report(list(args.paths), out, success_thresholds=thresholds)
     for path, reason in report.skipped:
         print(f"polyrl report: skipped {path}: {reason}", file=sys.stderr)
     for path, reason in report.not_compared:

@@ -18,7 +18,13 @@ is ``gymnasium.make`` with MuJoCo's C warnings sent to Python's ``warnings`` mod
 polyrl makes every env through it.
 """
 
-from polyrl.envs.catalog import TaskInfo, known_env_ids, task_info
+from polyrl.envs.catalog import (
+    SuccessThreshold,
+    TaskInfo,
+    known_env_ids,
+    success_threshold,
+    task_info,
+)
 from polyrl.envs.maze_map import GOAL_EPISODES, GOAL_STEPS, MazeMap, maze_map_of
 from polyrl.envs.position import position_xy
 from polyrl.envs.quiet import MujocoWarning, make, route_mujoco_warnings
@@ -31,6 +37,7 @@ __all__ = [
     "SPARSE_TASKS",
     "MazeMap",
     "MujocoWarning",
+    "SuccessThreshold",
     "TaskInfo",
     "known_env_ids",
     "make",
@@ -38,5 +45,6 @@ __all__ = [
     "position_xy",
     "register_envs",
     "route_mujoco_warnings",
+    "success_threshold",
     "task_info",
 ]

@@ -13,9 +13,13 @@ from __future__ import annotations
 
 import functools
 import importlib.util
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import gymnasium
+import numpy as np
 
 from polyrl.checks import unknown_name_message
 from polyrl.envs.quiet import make
@@ -66,6 +70,73 @@ _ROBOTICS_RULE = (
 
 
 @dataclass(frozen=True)
+class SuccessThreshold:
+    """When a run reached a task's goal, read from a return (an episode's, or the mean of
+    an evaluation's episodes).
+
+    Attributes:
+        value: the threshold.
+        strict: True: reached when the return is above ``value`` (a task that pays only on
+            success: 0 with no reward, so any reward at all was the goal reached);
+            False: reached when the return is at least ``value`` (a threshold given for
+            any task, ``polyrl report --success-threshold TASK=VALUE``).
+        why: one line saying what the threshold means on its task.
+    """
+
+    value: float
+    strict: bool
+    why: str = ""
+
+    def __post_init__(self) -> None:
+        if not math.isfinite(self.value):
+            raise ValueError(f"a success threshold must be a finite number, got {self.value!r}")
+
+    def reached(self, returns: Any) -> np.ndarray:
+        """Whether each of ``returns`` reached the threshold (nan: no)."""
+        r = np.asarray(returns, dtype=np.float64)
+        return r > self.value if self.strict else r >= self.value
+
+    def describe(self) -> str:
+        """The rule in words, e.g. "return > 0"."""
+        return f"return {'>' if self.strict else '≥'} {self.value:g}"
+
+
+# A task whose every reward is 0 or 1, 1 paid only on success: any return above 0 is the
+# goal reached, in one episode, and an evaluation's mean above 0 means one of its episodes
+# reached it.
+_PAYS_ON_SUCCESS = 0.0
+
+
+def success_threshold(
+    env_id: str,
+    env_kwargs: Mapping[str, Any] | None = None,
+    wrappers: Any = (),
+) -> SuccessThreshold | None:
+    """The success threshold polyrl knows for ``env_id`` made with ``env_kwargs`` and
+    ``wrappers``, without building the task; None where it knows none.
+
+    The sparse locomotion tasks pay 1 on each step past their distance (any ``threshold``
+    kwarg moves the distance, not the rule), the maze and the room 1 on entering the goal,
+    gymnasium-robotics' mazes 1 on each step within 0.45 of it (``reward_type="sparse"``,
+    as registered; the dense reward is never 0, so it has none): on each, reached is a
+    return above 0. A run with wrappers has none, since a wrapper may change what its
+    return counts; nor have the gather tasks (-1 for a bomb: no one goal) or the dense tasks.
+    """
+    if wrappers:
+        return None
+    kwargs = dict(env_kwargs or {})
+    if env_id in SPARSE_TASKS:
+        why = "1 on each step past the task's distance: reached when any step was rewarded"
+    elif env_id in (MAZE_ID, ROOM_ID):
+        why = "1 on entering the goal cell: reached when the goal was entered"
+    elif env_id in ROBOTICS_MAZES and kwargs.get("reward_type", "sparse") == "sparse":
+        why = "1 on each step within 0.45 of the goal: reached when any step was"
+    else:
+        return None
+    return SuccessThreshold(_PAYS_ON_SUCCESS, strict=True, why=why)
+
+
+@dataclass(frozen=True)
 class TaskInfo:
     """What a task is, as ``polyrl envs`` prints it.
 
@@ -80,6 +151,8 @@ class TaskInfo:
         has_invalid_states: whether the task can end in an invalid state (``terminated``).
         invalid_state: what makes a state invalid, in words.
         position: what ``polyrl.envs.position_xy`` returns for this task.
+        success_threshold: when a return reached the task's goal (``success_threshold``),
+            None where the task has no one goal.
     """
 
     env_id: str
@@ -93,6 +166,7 @@ class TaskInfo:
     has_invalid_states: bool
     invalid_state: str
     position: str
+    success_threshold: SuccessThreshold | None = None
 
 
 def known_env_ids() -> list[str]:
@@ -150,6 +224,7 @@ def task_info(env_id: str) -> TaskInfo:
             has_invalid_states=invalid_state not in (_NEVER, _MAZE_NEVER, _ROBOTICS_FACTS[0]),
             invalid_state=invalid_state,
             position=position,
+            success_threshold=success_threshold(env_id),
         )
     finally:
         env.close()

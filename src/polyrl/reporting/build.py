@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from polyrl import atomic
+from polyrl.envs.catalog import SuccessThreshold
 from polyrl.reporting.document import Document
 from polyrl.reporting.exploration_runs import load_exploration_runs
 from polyrl.reporting.methods import group_by_method
@@ -39,6 +40,7 @@ from polyrl.reporting.run_identity import DistinctRuns, conflict_message, distin
 from polyrl.reporting.run_records import RunRecord, load_runs
 from polyrl.reporting.sensitivity_section import sensitivity_section, strategy_coverage
 from polyrl.reporting.study_page import StudyPage, write_opening
+from polyrl.reporting.success import task_thresholds
 from polyrl.reporting.suite_aggregate import suite_aggregate_section
 from polyrl.reporting.task_section import task_section
 
@@ -67,7 +69,13 @@ class BuiltReport:
     against_best_baseline: dict[str, tuple[float, float, float]]
 
 
-def build_report(paths: list[Path], out: Path, *, study: StudyPage | None = None) -> BuiltReport:
+def build_report(
+    paths: list[Path],
+    out: Path,
+    *,
+    study: StudyPage | None = None,
+    success_thresholds: dict[str, float] | None = None,
+) -> BuiltReport:
     """Write report.md, report.html, PNG figures and CSV data into ``out`` from the runs
     under ``paths`` (run and sweep directories).
 
@@ -77,13 +85,21 @@ def build_report(paths: list[Path], out: Path, *, study: StudyPage | None = None
     alone at each value where ``paths`` hold its exploration runs (a study's coverage
     runs, ``polyrl.experiments.study``).
 
-    Raises ValueError when nothing is readable.
+    ``success_thresholds`` gives tasks a success threshold (task -> the return a run must
+    reach), over polyrl's own (``polyrl.reporting.success``): the report counts the seeds
+    that reached it, and a pair of runs that both failed it ties.
+
+    Raises ValueError when nothing is readable, or for a threshold of a task no run is on.
     """
     found, skipped = load_runs(paths)  # before anything is written: nothing readable, no folder
+    tasks: dict[str, list[RunRecord]] = defaultdict(list)
+    for r in found:
+        tasks[r.env].append(r)
+    thresholds = task_thresholds(tasks, success_thresholds)  # refused before anything is written
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=out, prefix=".building-") as staging:
-        built = _build_into(paths, found, skipped, Path(staging), study)
+        built = _build_into(paths, found, skipped, Path(staging), study, thresholds)
         _publish(Path(staging), out)
     return dataclasses.replace(built, html=out / "report.html", markdown=out / "report.md")
 
@@ -118,8 +134,10 @@ def _build_into(
     skipped: list[tuple[Path, str]],
     out: Path,
     study: StudyPage | None,
+    thresholds: dict[str, SuccessThreshold | None],
 ) -> BuiltReport:
-    """The report of the runs ``found`` (read from ``paths``), written into ``out``."""
+    """The report of the runs ``found`` (read from ``paths``), written into ``out``;
+    ``thresholds``: each task's success threshold."""
     distinct = distinct_runs(found)
     runs = distinct.runs
     explorations = load_exploration_runs(paths, skipped)
@@ -146,7 +164,7 @@ def _build_into(
             "such seed is counted once, by the first run found, see Conflicting runs below."
         )
     for task in sorted(by_task):
-        task_section(doc, task, by_task[task], out)
+        task_section(doc, task, by_task[task], out, thresholds.get(task))
     # What compares methods across tasks leaves out the runs that never trained or never
     # let their strategy act (polyrl.training.idle); the task sections show them, marked.
     compared = {t: [r for r in rs if not r.idle] for t, rs in by_task.items()}
@@ -154,7 +172,9 @@ def _build_into(
     not_compared = [(r.path, "; ".join(r.idle)) for r in runs if r.idle]
     coverage, units, note = strategy_coverage(by_task, explorations)
     sensitivity_section(doc, compared, out, coverage, units, coverage_note=note)
-    against_best = suite_aggregate_section(doc, compared, out) if compared else {}
+    against_best = (
+        suite_aggregate_section(doc, compared, out, thresholds=thresholds) if compared else {}
+    )
     _paper_section(doc, compared, out)
     _runs_table(doc, by_task, out, study.commands if study is not None else None)
     _set_aside_runs(doc, skipped, not_compared, distinct)

@@ -45,6 +45,10 @@ class RunRecord:
     # sparse task, how much reward exploration found.
     training_return: float = math.nan
     training_episodes: int = 0  # the training episodes that ended, over the whole run
+    # The highest of metrics.csv's train_return cells (nan if no episode ended): each is
+    # the mean return of the episodes ended in one logging interval, so on a task whose
+    # returns are never below 0, above 0 means some training episode was rewarded.
+    training_best: float = math.nan
     # The last metrics row's accounting columns (polyrl.training.run_dir.ACCOUNTING_COLUMNS):
     # None where a run's metrics.csv predates them or leaves one blank.
     accounting: dict[str, float | None] = field(default_factory=dict)
@@ -136,7 +140,7 @@ def _read_run(d: Path) -> tuple[RunRecord | None, str]:
         return None, f"{d / 'config.json'} is corrupt ({type(err).__name__}: {err})"
     try:
         rows = list(csv.DictReader((d / "metrics.csv").read_text(encoding="utf-8").splitlines()))
-        steps, returns, episodes, episode_return = _evaluations(rows)
+        steps, returns, episodes, episode_return, best = _evaluations(rows)
     except (OSError, ValueError, KeyError, TypeError) as err:
         return None, f"{d / 'metrics.csv'} is unreadable ({type(err).__name__}: {err})"
     if not steps:
@@ -159,6 +163,7 @@ def _read_run(d: Path) -> tuple[RunRecord | None, str]:
         results=results_digest(rows),
         training_return=episode_return / episodes if episodes else math.nan,
         training_episodes=episodes,
+        training_best=best,
         accounting=accounting,
         idle=tuple(idle_facts(accounting)),
     ), ""
@@ -172,12 +177,15 @@ def _unfinished(d: Path, state: Any) -> str:
     return str(state) if state is not None else "in an unknown state"
 
 
-def _evaluations(rows: list[dict[str, str]]) -> tuple[list[int], list[float], int, float]:
-    """(evaluation steps, their returns, training episodes ended, their summed return)
-    from metrics.csv's rows; raises ValueError, naming the row, for a cell that is not a
-    number and a row shorter than the header."""
+def _evaluations(
+    rows: list[dict[str, str]],
+) -> tuple[list[int], list[float], int, float, float]:
+    """(evaluation steps, their returns, training episodes ended, their summed return, the
+    highest of the rows' mean training returns, nan if none) from metrics.csv's rows;
+    raises ValueError, naming the row, for a cell that is not a number and a row shorter
+    than the header."""
     steps, returns = [], []
-    episodes, episode_return, previous = 0, 0.0, 0
+    episodes, episode_return, previous, best = 0, 0.0, 0, math.nan
     for line, row in enumerate(rows, start=2):
         if None in row.values():
             raise ValueError(f"row {line} has fewer cells than the header")
@@ -192,9 +200,11 @@ def _evaluations(rows: list[dict[str, str]]) -> tuple[list[int], list[float], in
             mean = row.get("train_return", "")
             if ended > 0 and mean not in ("", "nan"):
                 episodes, episode_return = episodes + ended, episode_return + float(mean) * ended
+                if math.isfinite(float(mean)) and (math.isnan(best) or float(mean) > best):
+                    best = float(mean)
         except ValueError as err:
             raise ValueError(f"row {line}: {err}") from None
-    return steps, returns, episodes, episode_return
+    return steps, returns, episodes, episode_return, best
 
 
 def _number(cell: str | None) -> float | None:

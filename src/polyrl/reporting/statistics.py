@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from polyrl.reporting.estimators import improvement_probability, iqm
+from polyrl.reporting.estimators import fail_as_ties, improvement_probability, iqm
 
 BOOTSTRAP_REPS = 2000
 CONFIDENCE = 0.95
@@ -68,21 +68,41 @@ def aggregate(scores: np.ndarray, seed: int = 0) -> Aggregate:
 
 
 def probability_of_improvement(
-    x: np.ndarray, y: np.ndarray, seed: int = 0
+    x: np.ndarray,
+    y: np.ndarray,
+    seed: int = 0,
+    *,
+    failed_x: np.ndarray | None = None,
+    failed_y: np.ndarray | None = None,
+    tolerance: float | np.ndarray = 0.0,
 ) -> tuple[float, float, float]:
     """P(X > Y) of method X's runs over Y's runs, with its 95% stratified bootstrap CI.
 
     ``x`` is (n,) or (n, tasks) and ``y`` (m,) or (m, tasks); with several tasks, P is
-    averaged over them and runs are resampled within each.
+    averaged over them and runs are resampled within each. ``failed_x`` and ``failed_y``
+    (shaped as ``x`` and ``y``), where given, mark the runs that did not reach their task's
+    success threshold: a pair of two such runs is a tie. A pair within ``tolerance`` (a
+    number, or one per task) is a tie too. With neither, the estimate is rliable's.
     """
     a = np.asarray(x, dtype=np.float64)
     b = np.asarray(y, dtype=np.float64)
     a, b = a.reshape(a.shape[0], -1), b.reshape(b.shape[0], -1)
-    point, ci = interval_estimates(
-        {"p": [a, b]},
-        improvement_probability,  # rliable's, to the last bit (reporting.estimators)
-        seed,
-    )
+    if failed_x is not None and failed_y is not None:
+        # Failures travel in the scores themselves, so every resample keeps each run's.
+        a, b = fail_as_ties(
+            a, b,
+            np.asarray(failed_x, dtype=bool).reshape(a.shape),
+            np.asarray(failed_y, dtype=bool).reshape(b.shape),
+        )  # fmt: skip
+    tolerances = np.asarray(tolerance, dtype=np.float64)
+    if not np.any(tolerances):
+        estimate = improvement_probability  # rliable's, to the last bit (reporting.estimators)
+    else:
+
+        def estimate(s_x: np.ndarray, s_y: np.ndarray) -> float:
+            return improvement_probability(s_x, s_y, tolerances)
+
+    point, ci = interval_estimates({"p": [a, b]}, estimate, seed)
     low, high = np.ravel(ci["p"])
     return float(np.ravel(point["p"])[0]), float(low), float(high)
 

@@ -21,8 +21,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from polyrl.envs.catalog import SuccessThreshold
 from polyrl.reporting.document import Document
-from polyrl.reporting.estimators import iqm
+from polyrl.reporting.estimators import iqm, pair_counts
 from polyrl.reporting.methods import group_by_method, is_polyrl
 from polyrl.reporting.outputs import save, write_csv
 from polyrl.reporting.run_records import RunRecord
@@ -32,6 +33,7 @@ from polyrl.reporting.statistics import (
     probability_of_improvement,
 )
 from polyrl.reporting.style import method_styles
+from polyrl.reporting.success import RELATIVE_TOLERANCE, failed, marked_p
 
 THRESHOLDS = np.linspace(0.0, 1.0, 101)  # normalized scores of the performance profile
 METRICS = ("IQM", "median", "mean", "optimality gap")
@@ -79,11 +81,16 @@ def normalized_scores(
 
 
 def suite_aggregate_section(
-    doc: Document, by_task: dict[str, list[RunRecord]], out: Path, seed: int = 0
+    doc: Document,
+    by_task: dict[str, list[RunRecord]],
+    out: Path,
+    seed: int = 0,
+    thresholds: dict[str, SuccessThreshold | None] | None = None,
 ) -> dict[str, tuple[float, float, float]]:
     """The across-tasks section of a report of several tasks: the normalized-score table,
     the interval-estimate and performance-profile figures, and each PolyRL method's
-    probability of improvement over the best baseline; their CSVs into ``out``.
+    probability of improvement over the best baseline (on a task with a success threshold,
+    ``thresholds``, a pair of runs that both failed it ties); their CSVs into ``out``.
 
     Returns:
         PolyRL method -> (P(method > best baseline), CI low, CI high); empty when there is
@@ -102,7 +109,28 @@ def suite_aggregate_section(
     colours = {m: s["color"] for m, s in method_styles(list(scores)).items()}
     _interval_figure(doc, point, ci, methods, colours, out)
     _profile_figure(doc, profiles, profile_cis, methods, colours, out)
-    return _against_best_baseline(doc, by_task, scores, point, out, seed)
+    failures = _failures(by_task, scores, tasks, thresholds or {})
+    return _against_best_baseline(doc, by_task, scores, failures, point, out, seed)
+
+
+def _failures(
+    by_task: dict[str, list[RunRecord]],
+    scores: dict[str, np.ndarray],
+    tasks: list[str],
+    thresholds: dict[str, SuccessThreshold | None],
+) -> dict[str, np.ndarray]:
+    """Method -> (runs, tasks) booleans, shaped and ordered as its ``scores`` (each column
+    by seed): True where the run ended short of its task's success threshold; False on a
+    task with none."""
+    out = {}
+    for label in scores:
+        columns = []
+        for task in tasks:
+            runs = sorted(group_by_method(by_task[task])[label], key=lambda r: r.seed)
+            missed = failed(runs, thresholds.get(task))
+            columns.append(np.zeros(len(runs), dtype=bool) if missed is None else missed)
+        out[label] = np.stack(columns, axis=1)
+    return out
 
 
 def _introduction(
@@ -252,7 +280,7 @@ def _profile(s: np.ndarray) -> np.ndarray:
     return np.count_nonzero(s.reshape(-1, 1) > THRESHOLDS, axis=0) / s.size
 
 
-def _against_best_baseline(doc, by_task, scores, point, out, seed):
+def _against_best_baseline(doc, by_task, scores, failures, point, out, seed):
     first = {
         label: runs[0]
         for task_runs in by_task.values()
@@ -272,27 +300,52 @@ def _against_best_baseline(doc, by_task, scores, point, out, seed):
         own = max(same, key=lambda b: point[b][0]) if same else None
         if own is not None and own != best:
             pairs.append((m, own, "best with the same learner"))
+    # Normalized scores span [0, 1] on each task: the tolerance is RELATIVE_TOLERANCE of
+    # each task's range, as in its own section (polyrl.reporting.success).
     estimates = {
-        (m, baseline): probability_of_improvement(scores[m], scores[baseline], seed)
+        (m, baseline): probability_of_improvement(
+            scores[m], scores[baseline], seed,
+            failed_x=failures[m], failed_y=failures[baseline], tolerance=RELATIVE_TOLERANCE,
+        )
         for m, baseline, _ in pairs
+    }  # fmt: skip
+    counts = {
+        (m, b): pair_counts(scores[m], scores[b], failures[m], failures[b], RELATIVE_TOLERANCE)
+        for m, b, _ in pairs
     }
     write_csv(
         out / "probability_of_improvement_over_best_baseline.csv",
-        ["polyrl_method", "baseline", "which", "p", "ci_low", "ci_high"],
-        [[m, b, which, *estimates[(m, b)]] for m, b, which in pairs],
-    )
+        ["polyrl_method", "baseline", "which", "p", "ci_low", "ci_high", "pairs",
+         "both_fail_pairs", "tie_pairs"],
+        [[m, b, which, *estimates[(m, b)], *counts[(m, b)]] for m, b, which in pairs],
+    )  # fmt: skip
     doc.paragraph(
         f"The best baseline by normalized IQM is {best}; where a PolyRL method's learner "
         "differs, the best baseline on its own learner is given too. The probability that "
         "a run of each PolyRL method ends above a run of the baseline on the same task, "
-        "averaged over the tasks (0.5: no difference), with its 95% stratified bootstrap CI:"
+        "averaged over the tasks (0.5: no difference), with its 95% stratified bootstrap CI; "
+        "on each task a pair of runs that both failed its success threshold, or whose "
+        "scores lie within the tolerance, counts one half, and the last two columns say "
+        "how many of the pairs, over every task, did:"
     )
     rows = []
     for m, b, which in pairs:
         p, lo, hi = estimates[(m, b)]
-        rows.append([m, b, which, f"{p:.2f}", f"[{lo:.2f}, {hi:.2f}]"])
+        n, both, ties = counts[(m, b)]
+        rows.append(
+            [m, b, which, marked_p(p, n, both), f"[{lo:.2f}, {hi:.2f}]",
+             f"{both} of {n} pairs", f"{ties} of {n} pairs"]
+        )  # fmt: skip
     doc.table(
-        ["PolyRL method", "baseline", "which", "P(PolyRL > baseline)", "95% CI"],
+        [
+            "PolyRL method",
+            "baseline",
+            "which",
+            "P(PolyRL > baseline)",
+            "95% CI",
+            "both fail",
+            "ties",
+        ],
         rows,
         "probability_of_improvement_over_best_baseline.csv",
     )

@@ -13,9 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
+from polyrl.envs.catalog import SuccessThreshold
 from polyrl.reporting import figures
 from polyrl.reporting.accounting_section import accounting_table
 from polyrl.reporting.document import Document
+from polyrl.reporting.estimators import pair_counts
 from polyrl.reporting.exploration_section import exploration_figures
 from polyrl.reporting.methods import group_by_method, is_polyrl
 from polyrl.reporting.outputs import save, task_slug, write_csv
@@ -26,11 +28,26 @@ from polyrl.reporting.statistics import (
     mean_band,
     probability_of_improvement,
 )
+from polyrl.reporting.success import (
+    RELATIVE_TOLERANCE,
+    failed,
+    marked_p,
+    reached_counts,
+    tolerance,
+)
 
 
-def task_section(doc: Document, task: str, runs: list[RunRecord], out: Path) -> None:
+def task_section(
+    doc: Document,
+    task: str,
+    runs: list[RunRecord],
+    out: Path,
+    threshold: SuccessThreshold | None = None,
+) -> None:
     """Add the section of ``task`` (every run of it in ``runs``) to ``doc``; its figures
-    and CSVs into ``out``."""
+    and CSVs into ``out``. ``threshold``, where the task has one
+    (``polyrl.reporting.success``), counts the seeds that reached it and makes a pair of
+    runs that both failed a tie in the probability of improvement."""
     slug = task_slug(task)
     doc.heading(task)
     methods = group_by_method(runs)
@@ -39,8 +56,9 @@ def task_section(doc: Document, task: str, runs: list[RunRecord], out: Path) -> 
     seeds = {label: len(rs) for label, rs in sorted(methods.items())}
     doc.paragraph("Seeds per method: " + ", ".join(f"{k}: {v}" for k, v in seeds.items()) + ".")
     _not_compared(doc, runs)
+    _success_rule(doc, threshold)
     _learning_curves(doc, task, slug, methods, out)
-    aggs = _final_returns(doc, slug, methods, out)
+    aggs = _final_returns(doc, slug, methods, out, threshold)
     accounting_table(doc, slug, methods, out)
     if compared:  # the compared runs' own aggregates: a method may have idle runs too
         _interpretation(doc, {
@@ -48,7 +66,7 @@ def task_section(doc: Document, task: str, runs: list[RunRecord], out: Path) -> 
             else aggregate([r.final_return for r in rs])
             for label, rs in compared.items()
         })  # fmt: skip
-    _probability_of_improvement(doc, slug, compared, out)
+    _probability_of_improvement(doc, slug, compared, out, threshold)
     exploration_figures(doc, task, slug, methods, out)
 
 
@@ -62,6 +80,27 @@ def _not_compared(doc: Document, runs: list[RunRecord]) -> None:
         "leave these runs out: ranking them would rank what they never did):"
     )
     doc.bullets([f"{label}: {n} run(s): {fact}" for (label, fact), n in sorted(idle.items())])
+
+
+def _success_rule(doc: Document, threshold: SuccessThreshold | None) -> None:
+    """What reaching the goal means on this task, and what the comparisons make of it."""
+    if threshold is None:
+        doc.paragraph(
+            "No success threshold for this task (give one with --success-threshold "
+            "TASK=VALUE): no seed is counted as reaching a goal, and a pair of runs is a tie "
+            f"in the probability of improvement only within the tolerance "
+            f"({RELATIVE_TOLERANCE:g} times the range of final returns)."
+        )
+        return
+    doc.paragraph(
+        f"Success threshold: {threshold.describe()} ({threshold.why}). A seed reached it "
+        f"at the final evaluation when its final evaluation return (the mean over the "
+        f"evaluation's episodes) has {threshold.describe()}, and in training when the mean "
+        "return of the training episodes ended in one logging interval did. In the "
+        "probability of improvement, a pair of runs that both failed (neither reached it "
+        f"at the final evaluation) is a tie, as is a pair within {RELATIVE_TOLERANCE:g} "
+        "times the range of final returns: failing by less is not a win."
+    )
 
 
 # --- learning curves --------------------------------------------------------------------------
@@ -115,9 +154,15 @@ def _returns_at(runs: list[RunRecord], steps: list[int]) -> np.ndarray:
 
 
 def _final_returns(
-    doc: Document, slug: str, methods: dict[str, list[RunRecord]], out: Path
+    doc: Document,
+    slug: str,
+    methods: dict[str, list[RunRecord]],
+    out: Path,
+    threshold: SuccessThreshold | None,
 ) -> dict[str, Aggregate]:
-    """The table of final returns (IQM with its 95% CI, median, mean) and its CSV.
+    """The table of final returns (IQM with its 95% CI, median, mean, and the seeds that
+    reached the task's success threshold at the final evaluation and in training) and its
+    CSV; the reached columns are blank (the table's "-") where the task has none.
 
     Returns:
         method -> the aggregate of its runs' final returns.
@@ -126,6 +171,8 @@ def _final_returns(
     table, rows = [], []
     for label, a in sorted(aggs.items()):
         budget = min(r.budget for r in methods[label])
+        reached = reached_counts(methods[label], threshold)
+        final, training = reached if reached is not None else (None, None)
         table.append(
             [
                 label,
@@ -135,20 +182,27 @@ def _final_returns(
                 f"[{a.iqm_low:.1f}, {a.iqm_high:.1f}]",
                 f"{a.median:.1f}",
                 f"{a.mean:.1f}",
+                "-" if final is None else f"{final}/{a.n_runs} reached",
+                "-" if training is None else f"{training}/{a.n_runs} reached",
             ]
         )
-        rows.append([label, a.n_runs, budget, a.iqm, a.iqm_low, a.iqm_high, a.median, a.mean])
+        rows.append(
+            [label, a.n_runs, budget, a.iqm, a.iqm_low, a.iqm_high, a.median, a.mean,
+             final, training]
+        )  # fmt: skip
     write_csv(
         out / f"{slug}_final_returns.csv",
-        ["method", "seeds", "budget", "iqm", "iqm_ci_low", "iqm_ci_high", "median", "mean"],
+        ["method", "seeds", "budget", "iqm", "iqm_ci_low", "iqm_ci_high", "median", "mean",
+         "reached_final", "reached_training"],
         rows,
-    )
+    )  # fmt: skip
     doc.paragraph("Final evaluation return (the last evaluation of each run):")
     doc.table(
-        ["method", "seeds", "budget (env steps)", "IQM", "IQM 95% CI", "median", "mean"],
+        ["method", "seeds", "budget (env steps)", "IQM", "IQM 95% CI", "median", "mean",
+         "final evaluation", "training"],
         table,
         f"{slug}_final_returns.csv",
-    )
+    )  # fmt: skip
     return aggs
 
 
@@ -188,32 +242,52 @@ def _interpretation(doc: Document, aggs: dict[str, Aggregate]) -> None:
 
 
 def _probability_of_improvement(
-    doc: Document, slug: str, methods: dict[str, list[RunRecord]], out: Path
+    doc: Document,
+    slug: str,
+    methods: dict[str, list[RunRecord]],
+    out: Path,
+    threshold: SuccessThreshold | None,
 ) -> None:
-    """P(PolyRL variant > baseline) on final returns, with its 95% CI, for each pair: a
-    table and its CSV; nothing where the task has no PolyRL method or no baseline."""
+    """P(PolyRL variant > baseline) on final returns, with its 95% CI, for each pair, and
+    how many of the pairs of runs behind it both failed or tied: a table and its CSV;
+    nothing where the task has no PolyRL method or no baseline."""
     polyrl = sorted(lbl for lbl in methods if is_polyrl(methods[lbl][0]))
     baselines = sorted(lbl for lbl in methods if lbl not in polyrl)
+    tol = tolerance([r for rs in methods.values() for r in rs])
     poi_rows = []
     for p in polyrl:
         for b in baselines:
-            est, lo, hi = probability_of_improvement(
-                [r.final_return for r in methods[p]], [r.final_return for r in methods[b]]
-            )
-            poi_rows.append([p, b, est, lo, hi])
+            x = [r.final_return for r in methods[p]]
+            y = [r.final_return for r in methods[b]]
+            fx, fy = failed(methods[p], threshold), failed(methods[b], threshold)
+            est, lo, hi = probability_of_improvement(x, y, failed_x=fx, failed_y=fy, tolerance=tol)
+            if fx is None or fy is None:  # no threshold: no run failed it
+                fx, fy = np.zeros(len(x), dtype=bool), np.zeros(len(y), dtype=bool)
+            pairs, both, ties = pair_counts(
+                np.reshape(x, (-1, 1)), np.reshape(y, (-1, 1)),
+                fx.reshape(-1, 1), fy.reshape(-1, 1), tol,
+            )  # fmt: skip
+            poi_rows.append([p, b, est, lo, hi, pairs, both, ties, tol])
     if not poi_rows:
         return
     write_csv(
         out / f"{slug}_probability_of_improvement.csv",
-        ["polyrl_method", "baseline", "p", "ci_low", "ci_high"],
+        ["polyrl_method", "baseline", "p", "ci_low", "ci_high", "pairs", "both_fail_pairs",
+         "tie_pairs", "tolerance"],
         poi_rows,
-    )
+    )  # fmt: skip
     doc.paragraph(
         "Probability that a run of the PolyRL method ends above a run of the "
-        "baseline (0.5: no difference), with its 95% bootstrap CI:"
+        "baseline (0.5: no difference), with its 95% bootstrap CI; a pair of runs that "
+        "both failed the success threshold, or whose final returns lie within the "
+        "tolerance, counts one half, and the last two columns say how many pairs did:"
     )
     doc.table(
-        ["PolyRL method", "baseline", "P(PolyRL > baseline)", "95% CI"],
-        [[p, b, f"{e:.2f}", f"[{lo:.2f}, {hi:.2f}]"] for p, b, e, lo, hi in poi_rows],
+        ["PolyRL method", "baseline", "P(PolyRL > baseline)", "95% CI", "both fail", "ties"],
+        [
+            [p, b, marked_p(e, pairs, both), f"[{lo:.2f}, {hi:.2f}]",
+             "-" if threshold is None else f"{both} of {pairs} pairs", f"{ties} of {pairs} pairs"]
+            for p, b, e, lo, hi, pairs, both, ties, _ in poi_rows
+        ],
         f"{slug}_probability_of_improvement.csv",
-    )
+    )  # fmt: skip
