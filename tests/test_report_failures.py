@@ -78,6 +78,7 @@ def test_two_methods_failing_on_every_seed_are_both_failing_not_one_ahead(runs, 
     assert "9 of 9 pairs" in md
     assert "0/3 reached" in md
     assert "Success threshold: return ≥ 0 (given to the report)" in md
+    assert "No compared seed of any method reached the success threshold" in md
 
 
 def test_a_sparse_task_counts_its_seeds_against_its_own_threshold(runs, tmp_path):

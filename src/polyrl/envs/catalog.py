@@ -130,7 +130,7 @@ def success_threshold(
     elif env_id in (MAZE_ID, ROOM_ID):
         why = "1 on entering the goal cell: reached when the goal was entered"
     elif env_id in ROBOTICS_MAZES and kwargs.get("reward_type", "sparse") == "sparse":
-        why = "1 on each step within 0.45 of the goal: reached when any step was"
+        why = "1 on each step within 0.45 of the goal: reached when any step was within it"
     else:
         return None
     return SuccessThreshold(_PAYS_ON_SUCCESS, strict=True, why=why)

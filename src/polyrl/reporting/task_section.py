@@ -66,6 +66,7 @@ def task_section(
             else aggregate([r.final_return for r in rs])
             for label, rs in compared.items()
         })  # fmt: skip
+    _no_seed_reached(doc, compared, threshold)
     _probability_of_improvement(doc, slug, compared, out, threshold)
     exploration_figures(doc, task, slug, methods, out)
 
@@ -94,12 +95,27 @@ def _success_rule(doc: Document, threshold: SuccessThreshold | None) -> None:
         return
     doc.paragraph(
         f"Success threshold: {threshold.describe()} ({threshold.why}). A seed reached it "
-        f"at the final evaluation when its final evaluation return (the mean over the "
-        f"evaluation's episodes) has {threshold.describe()}, and in training when the mean "
-        "return of the training episodes ended in one logging interval did. In the "
-        "probability of improvement, a pair of runs that both failed (neither reached it "
-        f"at the final evaluation) is a tie, as is a pair within {RELATIVE_TOLERANCE:g} "
-        "times the range of final returns: failing by less is not a win."
+        "at the final evaluation when its final evaluation return (the mean over the "
+        "evaluation's episodes) meets it, and in training when the mean return of the "
+        "training episodes ended in one logging interval did (exact where every reward is "
+        "0 or 1 and the threshold is return > 0; else a lower bound). In the probability "
+        "of improvement, a pair of runs that both failed (neither reached it at the final "
+        f"evaluation) is a tie, as is a pair within {RELATIVE_TOLERANCE:g} times the range "
+        "of final returns: failing by less is not a win."
+    )
+
+
+def _no_seed_reached(
+    doc: Document, methods: dict[str, list[RunRecord]], threshold: SuccessThreshold | None
+) -> None:
+    """Say so where no compared run of any method reached the task's success threshold."""
+    runs = [r for rs in methods.values() for r in rs]
+    if threshold is None or not runs or not failed(runs, threshold).all():
+        return
+    doc.paragraph(
+        f"No compared seed of any method reached the success threshold "
+        f"({threshold.describe()}) at its final evaluation: the final returns rank "
+        "failures, not policies, and every pair of runs ties (both fail)."
     )
 
 
