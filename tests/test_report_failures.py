@@ -73,6 +73,9 @@ def test_two_methods_failing_on_every_seed_are_both_failing_not_one_ahead(runs, 
     table = {r["method"]: r for r in read_csv(out / f"{PENDULUM}_final_returns.csv")}
     for method in ("polyrl + ddpg", "gaussian + ddpg"):
         assert (table[method]["reached_final"], table[method]["reached_training"]) == ("0", "0")
+    runs_csv = read_csv(out / "runs.csv")
+    assert len(runs_csv) == 6
+    assert {(r["reached_final"], r["reached_training"]) for r in runs_csv} == {("0", "0")}
     md = (out / "report.md").read_text()
     assert "0.50 (both fail on every seed)" in md
     assert "9 of 9 pairs" in md
@@ -188,3 +191,13 @@ def test_given_thresholds_are_parsed_and_refused_when_malformed():
     for bad in ("Hopper-v5", "=3", "Hopper-v5=x", "Hopper-v5=nan"):
         with pytest.raises(ValueError, match="TASK=VALUE"):
             parse_success_thresholds([bad])
+
+
+def test_a_threshold_for_a_task_no_run_is_on_is_refused_and_nothing_written(runs, tmp_path, capsys):
+    out = tmp_path / "report"
+    argv = ["report", str(runs / "sparse"), "--out", str(out)]
+    assert main([*argv, "--success-threshold", "Hopper-v5=1000"]) == 2
+    assert "no run of the report is on" in capsys.readouterr().err
+    assert main([*argv, "--success-threshold", "Hopper-v5"]) == 2
+    assert "TASK=VALUE" in capsys.readouterr().err
+    assert not out.exists()

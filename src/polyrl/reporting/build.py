@@ -176,7 +176,7 @@ def _build_into(
         suite_aggregate_section(doc, compared, out, thresholds=thresholds) if compared else {}
     )
     _paper_section(doc, compared, out)
-    _runs_table(doc, by_task, out, study.commands if study is not None else None)
+    _runs_table(doc, by_task, out, study.commands if study is not None else None, thresholds)
     _set_aside_runs(doc, skipped, not_compared, distinct)
     atomic.write_text(out / "report.md", doc.markdown(out))
     atomic.write_text(out / "report.html", doc.html())
@@ -240,21 +240,26 @@ def _runs_table(
     by_task: dict[str, list[RunRecord]],
     out: Path,
     commands: dict[str, str] | None,
+    thresholds: dict[str, SuccessThreshold | None],
 ) -> None:
     rows = [
-        [task, label, r.seed, r.final_return, r.max_return, r.budget, r.path.name,
-         (commands or {}).get(r.path.name, "")]
+        [task, label, r.seed, r.final_return, r.max_return, r.budget,
+         *_reached(r, thresholds.get(task)), r.path.name, (commands or {}).get(r.path.name, "")]
         for task in sorted(by_task)
         for label, rs in sorted(group_by_method(by_task[task]).items())
         for r in sorted(rs, key=lambda r: r.seed)
     ]  # fmt: skip
     write_csv(
         out / "runs.csv",
-        ["task", "method", "seed", "final_return", "max_return", "env_steps", "run", "command"],
+        ["task", "method", "seed", "final_return", "max_return", "env_steps", "reached_final",
+         "reached_training", "run", "command"],
         rows,
-    )
+    )  # fmt: skip
     where = " and the command that trains it again" if commands is not None else ""
-    doc.paragraph(f"Every run, its final and best evaluation return{where}: runs.csv.")
+    doc.paragraph(
+        f"Every run, its final and best evaluation return, whether it reached its task's "
+        f"success threshold (blank where the task has none){where}: runs.csv."
+    )
 
 
 def _paper_section(doc: Document, by_task: dict, out: Path) -> None:
@@ -299,6 +304,15 @@ def _paper_section(doc: Document, by_task: dict, out: Path) -> None:
     ]
     write_csv(out / "paper_table.csv", header, rows)
     doc.table(header, rows, "paper_table.csv")
+
+
+def _reached(run: RunRecord, threshold: SuccessThreshold | None) -> tuple[object, object]:
+    """(reached at the final evaluation, reached in training) of ``run``, 1 or 0; blank
+    (None) where its task has no success threshold."""
+    if threshold is None:
+        return None, None
+    final, training = threshold.reached([run.final_return, run.training_best])
+    return int(final), int(training)
 
 
 # --- helpers ----------------------------------------------------------------------------------
