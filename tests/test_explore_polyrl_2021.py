@@ -197,3 +197,21 @@ def test_each_env_has_its_own_chain_and_reset():
     before = ex.stats.count.copy()
     ex.reset(np.array([True, False]))
     assert ex.stats.count[0] == 0 and ex.stats.count[1] == before[1]
+
+
+def test_it_counts_the_steps_its_chain_acts_and_its_exits():
+    """chain_steps counts, over the envs, the steps whose action was the chain's; exits the
+    rule's hand-overs; on a state path that stalls, the chain exits and the policy acts."""
+    ex = make_explorer("polyrl-2021", low=-1, high=1, dim=2, seed=0, batch_size=2, beta=0.5)
+    ex.reset()
+    rng = np.random.default_rng(0)
+    chain, policy = 0, 0
+    for t in range(200):
+        obs = np.zeros((2, 3)) if t % 2 else rng.normal(size=(2, 3))  # jitter: no persistence
+        ex.act(np.zeros((2, 2)), obs)
+        chain += int(ex.exploring.sum())
+        policy += int((~ex.exploring).sum())
+        if t % 50 == 49:
+            ex.end_episode(np.ones(2, dtype=bool))  # ε grows with the episodes
+    assert ex.chain_steps == chain and chain + policy == 400
+    assert ex.exits.sum() > 0 and 0 < policy < 400  # it did hand over, and came back

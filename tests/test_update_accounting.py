@@ -25,11 +25,12 @@ def runs(tmp_path_factory, tiny_run):
     polyrl = tiny_run(root / "polyrl", **CYCLES).path
     plain = {**CYCLES, "explorer": "gaussian", "random_steps": 150}
     gaussian = tiny_run(root / "gaussian", **plain).path
-    return polyrl, gaussian
+    chain = tiny_run(root / "polyrl-2021", **{**plain, "explorer": "polyrl-2021"}).path
+    return polyrl, gaussian, chain
 
 
 def test_algorithm_1_counts_its_updates_and_phases(runs, metrics_rows):
-    polyrl, _ = runs
+    polyrl, _, _ = runs
     rows = metrics_rows(polyrl)
     last = rows[-1]
     # B^e holds 300 and 400 after the second cycle's blocks of 100: 200 critic-only updates.
@@ -46,12 +47,12 @@ def test_algorithm_1_counts_its_updates_and_phases(runs, metrics_rows):
     assert all(r["first_actor_update"] == "" for r in rows if int(r["env_step"]) < 500)
     status = RunDirectory(polyrl).status()
     assert {c: status[c] for c in ACCOUNTING_COLUMNS} == {
-        c: int(last[c]) for c in ACCOUNTING_COLUMNS
-    }
+        c: int(last[c]) if last[c] != "" else None for c in ACCOUNTING_COLUMNS
+    }  # blank where the column is not this strategy's (the 2021 chain's counts)
 
 
 def test_the_plain_loop_counts_its_random_steps_apart(runs, metrics_rows):
-    _, gaussian = runs
+    _, gaussian, _ = runs
     rows = metrics_rows(gaussian)
     assert [r["phase"] for r in rows[:2]] == ["random", "train"]  # 150 random steps
     last = rows[-1]
@@ -62,7 +63,7 @@ def test_the_plain_loop_counts_its_random_steps_apart(runs, metrics_rows):
 
 
 def test_the_report_shows_the_accounting_beside_the_returns(runs, tmp_path):
-    built = build_report(list(runs), tmp_path / "report")
+    built = build_report(list(runs[:2]), tmp_path / "report")
     text = built.markdown.read_text()
     assert "first actor update (env step)" in text
     # The accounting table comes right after the final returns, before the statistics.
@@ -73,3 +74,24 @@ def test_the_report_shows_the_accounting_beside_the_returns(runs, tmp_path):
     assert float(by_method["polyrl + ddpg"]["first_actor_update"]) == 500
     assert float(by_method["polyrl + ddpg"]["actor_updates"]) == 350
     assert float(by_method["gaussian + ddpg"]["steps_random"]) == 150
+
+
+def test_the_2021_form_counts_its_chain_steps_and_exits_and_others_leave_them_blank(
+    runs, metrics_rows
+):
+    _, gaussian, chain = runs
+    rows = metrics_rows(chain)
+    steps = [int(r["steps_chain"]) for r in rows]
+    trained = [int(r["steps_train"]) for r in rows]
+    # Never more than the strategy's own steps, never fewer than before; with ε ~ 0 after
+    # a few episodes, the chain acts in most of them.
+    assert all(0 <= s <= t for s, t in zip(steps, trained, strict=True))
+    assert steps == sorted(steps) and steps[-1] > 0.5 * trained[-1]
+    assert int(rows[-1]["chain_exits"]) >= 0
+    status = RunDirectory(chain).status()
+    assert (status["steps_chain"], status["chain_exits"]) == (
+        steps[-1],
+        int(rows[-1]["chain_exits"]),
+    )
+    assert {r["steps_chain"] for r in metrics_rows(gaussian)} == {""}
+    assert {r["chain_exits"] for r in metrics_rows(gaussian)} == {""}

@@ -53,8 +53,6 @@ class ProjectionChain:
         position: current actions, (B, d).
         restarted: after ``step()``, which chains had no usable direction and restarted
             from a uniform point, (B,) bool.
-        flip_probability: in d = 1, the chance a step reverses the action's sign,
-            (1 − cos λ · exp(−σ²/2)) / 2; 0 in d > 1, where it does not apply.
     """
 
     boundary = "clip"
@@ -76,9 +74,6 @@ class ProjectionChain:
         if self.angle_mean >= math.pi / 2:
             raise ValueError(f"angle_mean must be in [0, π/2) rad, got {angle_mean!r}")
         self.angle_std = require_non_negative("angle_std", angle_std)
-        # E[cos η] for η = |N(λ, σ²)| is E[cos N(λ, σ²)] (cos is even): cos λ · e^(−σ²/2).
-        mean_cos = math.cos(self.angle_mean) * math.exp(-(self.angle_std**2) / 2)
-        self.flip_probability = (1.0 - mean_cos) / 2 if self.dim == 1 else 0.0
         self.box = Box.make(low, high, self.dim)
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self.position = np.zeros((self.batch_size, self.dim))
@@ -86,6 +81,16 @@ class ProjectionChain:
         self._block = 256
         self._cursor = self._block
         self.reset()
+
+    @property
+    def flip_probability(self) -> float:
+        """In d = 1, the chance a step reverses the action's sign (module docstring); 0 in
+        d > 1, where it does not apply."""
+        if self.dim != 1:
+            return 0.0
+        # E[cos η] for η = |N(λ, σ²)| is E[cos N(λ, σ²)] (cos is even): cos λ · e^(−σ²/2).
+        mean_cos = math.cos(self.angle_mean) * math.exp(-(self.angle_std**2) / 2)
+        return (1.0 - mean_cos) / 2
 
     def reset(self, mask: np.ndarray | None = None) -> np.ndarray:
         """Start new chains from uniform actions; returns a copy of the positions (B, d)."""
@@ -122,7 +127,10 @@ class ProjectionChain:
             scale = np.sqrt(d * d / np.where(usable, aa, 1.0) / rr) * tan_eta
             q = v_p + scale[:, None] * v_r
         else:  # the angle is 0 or π: a flip turns the action round (module docstring)
-            q = v_p * np.where(self._flips[i], -1.0, 1.0)[:, None]
+            # A chain restored from a checkpoint before this rule has no flips drawn for
+            # its current block: it flips from its next block on.
+            flips = getattr(self, "_flips", None)
+            q = v_p if flips is None else v_p * np.where(flips[i], -1.0, 1.0)[:, None]
         new = q * np.where(d > 0, 1.0, -1.0)[:, None]
         if not all_usable:
             # A chain at the origin has no direction to persist in: restart it from P.

@@ -184,6 +184,8 @@ class PolyRL2021Explorer(Strategy):
         exploring: after ``act``, which envs took a chain action, (B,) bool.
         episodes: episodes ended so far, over all envs.
         exits: how many times each env's chain was stopped by the rule, (B,) int.
+        chain_steps: env steps, over all envs, in which the chain acted (the others: the
+            policy), for the run's accounting.
     """
 
     name = "polyrl-2021"
@@ -207,6 +209,7 @@ class PolyRL2021Explorer(Strategy):
         self.stats = StateChainStats(self.batch_size, 0)
         self.episodes = 0
         self.exits = np.zeros(self.batch_size, dtype=np.int64)
+        self.chain_steps = 0
         self.exploring = np.ones(self.batch_size, dtype=bool)
         # Envs whose chain was just (re)started hand out its uniform start A_0 first.
         self._fresh = np.ones(self.batch_size, dtype=bool)
@@ -295,4 +298,6 @@ class PolyRL2021Explorer(Strategy):
         action = np.where(self.exploring[:, None], chain_action, policy)
         self._fresh &= ~self.exploring
         self.chain.position = action.copy()
+        if hasattr(self, "chain_steps"):  # restored from a checkpoint before the count: none
+            self.chain_steps += int(np.count_nonzero(self.exploring))
         return action

@@ -31,6 +31,8 @@ _SHOWN = (
     ("steps_train", "plain-loop steps"),
     ("invalid_actions", "episodes ended at invalid actions"),
     ("model_updates", "dynamics-model updates (VIME's BNN)"),
+    ("steps_chain", "steps the 2021 chain acted"),
+    ("chain_exits", "exits from the 2021 chain to the policy"),
 )
 
 

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from polyrl.training.run_dir import PHASES
 from polyrl.training.run_state import RunState
 
@@ -28,9 +30,13 @@ def count_updates(run: RunState, updates: int, *, actor: bool, every: int, steps
             run.first_actor_update = steps
 
 
-def accounting(run: RunState, invalid_actions: int) -> dict[str, Any]:
+def accounting(run: RunState, invalid_actions: int, explorer: Any = None) -> dict[str, Any]:
     """The accounting columns' values so far; ``invalid_actions`` is the env runner's
-    count of episodes ended at an invalid action."""
+    count of episodes ended at an invalid action; ``explorer``, the plain loop's strategy
+    where it hands over between a chain and the policy (one with ``chain_steps`` and
+    ``exits``, the 2021 form), gives its chain's steps and exits (None otherwise, and for
+    a strategy restored from a checkpoint that predates the count)."""
+    chain_steps = getattr(explorer, "chain_steps", None)
     return {
         "actor_updates": run.actor_updates,
         "critic_updates": run.critic_updates,
@@ -38,4 +44,6 @@ def accounting(run: RunState, invalid_actions: int) -> dict[str, Any]:
         **{f"steps_{p}": run.phase_steps.get(p, 0) for p in PHASES},
         "invalid_actions": invalid_actions,
         "model_updates": 0,  # polyrl's loops train no dynamics model
+        "steps_chain": chain_steps,
+        "chain_exits": None if chain_steps is None else int(np.sum(explorer.exits)),
     }

@@ -110,6 +110,10 @@ METRICS_COLUMNS = (
     "steps_train",  # env steps of the plain loop's strategy
     "invalid_actions",  # episodes ended at an invalid action (a chain out of the box)
     "model_updates",  # Adam steps of a bonus's dynamics model (VIME's BNN); 0 without one
+    # A strategy that hands over between its chain and the policy (the 2021 form): blank
+    # for every other strategy.
+    "steps_chain",  # env steps its chain acted (the rest of steps_train: the policy)
+    "chain_exits",  # times its exit rule stopped a chain and handed over to the policy
 )
 ACCOUNTING_COLUMNS = METRICS_COLUMNS[METRICS_COLUMNS.index("actor_updates") :]
 # The env-step phases, as the ``phase`` column and the steps_* columns name them.
@@ -121,7 +125,10 @@ TIMING_COLUMNS = ("sps", "wall_time", "bonus_seconds")
 # nothing of theirs (no reward bonus, no dynamics model). A run's results leave such a
 # cell out (``result_cells``), so that one run trained before the column existed and
 # again after it is one result, as the digests and fingerprints of its rows say.
-ABSENT_VALUES = {"bonus_mean": "", "bonus_normalizer": "", "model_loss": "", "model_updates": "0"}
+ABSENT_VALUES = {
+    "bonus_mean": "", "bonus_normalizer": "", "model_loss": "", "model_updates": "0",
+    "steps_chain": "", "chain_exits": "",
+}  # fmt: skip
 
 
 def result_cells(row: Mapping[str, str]) -> dict[str, str]:

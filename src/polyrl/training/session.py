@@ -245,7 +245,8 @@ class TrainingSession:
 
     def accounting(self) -> dict[str, int | None]:
         """Updates and env steps per phase so far (``polyrl.training.accounting``)."""
-        return accounting(self.run, self.runner.invalid_actions)
+        explorer = getattr(self.loop_state, "explorer", None)  # the plain loop's strategy
+        return accounting(self.run, self.runner.invalid_actions, explorer)
 
     def close(self) -> None:
         self._bar.close()
