@@ -68,7 +68,7 @@ def test_each_suite_runs_every_strategy_with_ddpg_and_sac_with_either_warm_up(na
 
 def test_budgets_size_every_run_alike_and_paper_keeps_the_paper_numbers():
     assert suite_names() == [
-        "dense", "navigation", "sensitivity-navigation", "sensitivity-sparse", "sparse"
+        "dense", "navigation", "seed", "sensitivity-navigation", "sensitivity-sparse", "sparse"
     ]  # fmt: skip
     assert all(budget_names(n) == ["small", "paper"] for n in ("dense", "navigation", "sparse"))
     small, paper = load_suite("sparse", "small"), load_suite("sparse", "paper")
@@ -153,6 +153,28 @@ def test_the_estimate_adds_fixed_training_and_evaluation_costs_and_packs_the_wor
     assert makespan([Job(2.0, 2.0, a, 0.0)], workers=8) == 2.0 and makespan([], workers=2) == 0.0
 
 
+def test_the_estimate_times_a_strategy_apart_where_it_trains_a_model_of_its_own():
+    from polyrl.experiments.estimate import learner_key
+
+    keys = {
+        (r.config.loop.agent, r.config.loop.explorer): learner_key(r)
+        for r in load_suite("seed", "small", seeds=1).runs
+    }
+    # VIME trains its dynamics model beside TRPO: a run of it is timed apart from TRPO's.
+    assert keys["sb3-trpo", "vime"] == ("sb3-trpo", "off-policy", "vime")
+    assert keys["sb3-trpo", "none"] == ("sb3-trpo", "off-policy", "")
+    # An action strategy costs what the learner's loop costs: one timing for them all.
+    assert keys["ddpg", "gaussian"] == ("ddpg", "off-policy", "")
+    assert keys["ddpg", "polyrl"] == ("ddpg", "polyrl-ddpg", "")
+    run = next(
+        r for r in load_suite("seed", "small", seeds=1).runs if r.config.loop.explorer == "vime"
+    )
+    rate = LearnerRate("sb3-trpo", "off-policy", run.config.loop.env, 500.0, 1.0, 10.0, 1.0, "vime")
+    assert estimate_job(run, rate, {run.config.loop.env: 1e-4}).kind == (
+        "sb3-trpo", "off-policy", "vime", run.config.loop.env
+    )  # fmt: skip
+
+
 SENSITIVITY = {
     "sensitivity-sparse": "polyrl/SparseHopper-v0",
     "sensitivity-navigation": "polyrl/Maze2D-v0",
@@ -192,6 +214,42 @@ def test_the_sensitivity_studies_try_five_values_per_strategy_on_two_disjoint_se
     assert max(persistence) / min(persistence) == pytest.approx(100)
     # The report measures each strategy alone at each value.
     assert suite.coverage_steps == 20_000 and suite.coverage_seeds == 3
+
+
+SEED_TASKS = TASKS["dense"] | {"polyrl/SwimmerGather-v0"}
+
+
+@pytest.mark.parametrize("budget", ["small", "paper"])
+def test_the_seed_suite_sets_the_paper_s_methods_side_by_side_at_its_preset(budget):
+    suite = load_suite("seed", budget)
+    by_method = Counter(
+        (r.config.loop.env, r.config.loop.algorithm, r.config.loop.agent, r.config.loop.explorer)
+        for r in suite.runs
+    )
+    methods = {
+        ("polyrl-ddpg", "ddpg", "polyrl"),
+        ("off-policy", "ddpg", "gaussian"),
+        ("off-policy", "sb3-trpo", "none"),
+        ("off-policy", "sb3-trpo", "vime"),
+    }
+    assert set(by_method) == {(t, *m) for t in SEED_TASKS for m in methods}
+    assert set(by_method.values()) == {5}
+    assert {r.config.loop.steps for r in suite.runs} == {
+        {"small": 100_000, "paper": 1_000_000}[budget]
+    }
+    ddpg = [r.config for r in suite.runs if r.config.loop.agent == "ddpg"]
+    # every DDPG run, PolyRL's and the noise's, learns with the paper preset's settings
+    assert {
+        (c.agent.hidden_sizes, c.agent.batch_size, c.agent.actor_lr, c.agent.reward_scale)
+        for c in ddpg
+    } == {((32, 32), 32, 1e-3, 0.01)}
+    gaussian = [c for c in ddpg if c.loop.explorer == "gaussian"]
+    assert {c.explorer.sigma for c in gaussian} == {0.1}
+    chain = [c for c in ddpg if c.loop.explorer == "polyrl"]
+    assert {(c.explorer.step_size, c.explorer.persistence_length) for c in chain} == {
+        (0.0004, 0.08)
+    }
+    assert {(c.loop.exploration_steps, c.loop.policy_steps) for c in chain} == {(20_000, 1000)}
 
 
 def test_a_part_may_run_at_some_budgets_only_and_seeds_may_start_elsewhere(tmp_path, monkeypatch):

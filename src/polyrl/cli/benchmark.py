@@ -145,8 +145,9 @@ def _list_runs(suite: SuiteRuns, store: SweepStore) -> None:
 def _print_estimate(estimate: Estimate, backend: str) -> None:
     print(f"measured now on this machine ({estimate.measured_in:.0f} s):")
     for r in estimate.rates:
+        timed = " + ".join(part for part in (r.agent, r.algorithm, r.explorer) if part)
         print(
-            f"  {r.agent} + {r.algorithm} on {r.env}: {r.sps:,.0f} training env steps/s, "
+            f"  {timed} on {r.env}: {r.sps:,.0f} training env steps/s, "
             f"{r.eval_seconds:.1f} s per evaluation, {r.fixed_seconds:.1f} s of start-up and "
             f"compilation for a worker's first run of it, {r.later_fixed_seconds:.1f} s for "
             "each later one"

@@ -56,6 +56,8 @@ class LearnerRate:
         fixed_seconds: seconds a worker's first run of this kind costs besides training
             and evaluation (the worker's start, imports, compilation).
         later_fixed_seconds: the same of a run after another of its kind in the worker.
+        explorer: the strategy it stands for where that trains a model of its own
+            (``learner_key``); empty where it stands for every strategy of the learner.
     """
 
     agent: str
@@ -65,6 +67,7 @@ class LearnerRate:
     eval_seconds: float
     fixed_seconds: float
     later_fixed_seconds: float = 0.0
+    explorer: str = ""
 
 
 @dataclass(frozen=True)
@@ -80,9 +83,12 @@ class Estimate:
     measured_in: float  # seconds the measuring took
 
 
-def learner_key(run: RunPoint) -> tuple[str, str]:
-    """What a timed run stands for: the learner and its loop."""
-    return run.config.loop.agent, str(run.config.loop.algorithm)
+def learner_key(run: RunPoint) -> tuple[str, str, str]:
+    """What a timed run stands for: the learner and its loop, and the strategy where it
+    trains a model of its own beside the learner (``StrategyParams.trains_a_model``)."""
+    loop = run.config.loop
+    own_model = getattr(run.config.explorer, "trains_a_model", False)
+    return loop.agent, str(loop.algorithm), loop.explorer if own_model else ""
 
 
 def estimate_wall_time(runs: list[RunPoint], workers: int, threads: int = 1) -> Estimate:
@@ -92,14 +98,14 @@ def estimate_wall_time(runs: list[RunPoint], workers: int, threads: int = 1) -> 
         RuntimeError: when a timed run fails, naming it and its error.
     """
     start = time.perf_counter()
-    first: dict[tuple[str, str], RunPoint] = {}
+    first: dict[tuple[str, str, str], RunPoint] = {}
     for run in runs:
         first.setdefault(learner_key(run), run)
     with tempfile.TemporaryDirectory(prefix="polyrl-estimate-") as tmp:
         rates = [_timed_runs(run, Path(tmp), threads) for run in first.values()]
     envs = {run.config.loop.env for run in runs}
     costs = {env: env_step_seconds(env) for env in sorted(envs)}
-    by_key = {(r.agent, r.algorithm): r for r in rates}
+    by_key = dict(zip(first, rates, strict=True))
     jobs = [estimate_job(run, by_key[learner_key(run)], costs) for run in runs]
     return Estimate(
         seconds=makespan(jobs, workers),
@@ -119,7 +125,7 @@ class Job:
 
     first: float
     later: float
-    kind: tuple[str, str, str]
+    kind: tuple[str, ...]
     evaluation: float
 
 
@@ -131,7 +137,7 @@ def estimate_job(run: RunPoint, rate: LearnerRate, env_costs: dict[str, float]) 
     eval_steps = loop.eval_episodes * loop.eval_max_steps  # at most: episodes may end early
     evaluation = evals * max(rate.eval_seconds + eval_steps * extra, 0.0)
     body = loop.steps * (1.0 / rate.sps + extra) + evaluation
-    kind = (loop.agent, str(loop.algorithm), loop.env)
+    kind = (*learner_key(run), loop.env)
     return Job(rate.fixed_seconds + body, rate.later_fixed_seconds + body, kind, evaluation)
 
 
@@ -185,7 +191,9 @@ def _timed_runs(run: RunPoint, root: Path, threads: int) -> LearnerRate:
     finally:
         process.close()
     first, later = measured
-    return dataclasses.replace(first, later_fixed_seconds=later.fixed_seconds)
+    return dataclasses.replace(
+        first, later_fixed_seconds=later.fixed_seconds, explorer=learner_key(run)[2]
+    )
 
 
 def measured_rate(loop: Any, rows: list[dict[str, str]], wall: float, late: int) -> LearnerRate:

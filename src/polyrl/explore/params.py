@@ -14,7 +14,7 @@ import dataclasses
 import typing
 from dataclasses import dataclass
 from functools import cache
-from typing import Any
+from typing import Any, ClassVar
 
 from polyrl.checks import require_bool, require_choice, require_finite, require_int_at_least
 
@@ -43,7 +43,14 @@ def setting(default: Any, help_text: str, **declared: Any) -> Any:
 
 @dataclass(frozen=True)
 class StrategyParams:
-    """The base of every strategy's params: checks each value's type and bounds."""
+    """The base of every strategy's params: checks each value's type and bounds.
+
+    ``trains_a_model`` is True for a strategy that trains a model of its own beside the
+    learner (VIME's dynamics model): its runs cost more than the learner's alone, so the
+    dry run's estimate times them apart.
+    """
+
+    trains_a_model: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
         hints = _type_hints(type(self))

@@ -12,7 +12,7 @@ step by step can run it, so its registered factory refuses.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, NoReturn
+from typing import Any, ClassVar, NoReturn
 
 from polyrl.explore.base import register
 from polyrl.explore.params import StrategyParams, setting
@@ -26,6 +26,8 @@ VIME_AGENTS = ("sb3-trpo",)
 @dataclass(frozen=True)
 class VimeParams(StrategyParams):
     """VIME's settings; defaults from the authors' released scripts (see the notes)."""
+
+    trains_a_model: ClassVar[bool] = True  # the BNN, trained beside the learner
 
     eta: float = setting(
         1e-3,
