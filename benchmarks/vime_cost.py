@@ -1,0 +1,132 @@
+"""What VIME's bonus costs, against the env step it is paid on.
+
+    python benchmarks/vime_cost.py [--env HalfCheetah-v5] [--repeats 3]
+
+At the env's sizes (HalfCheetah-v5: 17-float states, 6-float actions) and VIME's declared
+defaults (``polyrl.explore.vime.VimeParams``: one hidden layer of 32, minibatches of 10,
+500 Adam steps per batch), it times, each call waited for, the best of ``--repeats``:
+
+- the information gain per transition, second-order form and exact form, for a batch of
+  50 transitions (a plain-loop block) and of 2,048 (one TRPO rollout of SB3's);
+- one BNN update (an Adam step on a minibatch's ELBO), from a 500-step training call;
+- the median normalizer, once per batch;
+- and, in the same script, the env's own step with random actions.
+
+It prints µs per transition or per update and each as a multiple of one env step. A run's
+cost per env step from VIME is the IG per transition plus the BNN's updates per env step
+(``updates_per_batch`` per batch of new transitions) times the cost of one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import gymnasium as gym
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _machine import describe
+from polyrl.agents.vime import Pool, make_vime
+from polyrl.explore.vime import VimeParams
+
+POOL_ROWS = 10_000  # transitions in the pool the BNN trains on
+BATCHES = (50, 2048)
+
+
+def best_seconds(fn: Callable[[], object], calls: int, repeats: int) -> float:
+    """The best of ``repeats`` timings of ``calls`` calls of ``fn`` (each waited for), in
+    seconds per call."""
+    jax.block_until_ready(fn())  # compiled, and warm
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            jax.block_until_ready(fn())
+        best = min(best, (time.perf_counter() - t0) / calls)
+    return best
+
+
+def env_step_seconds(env_id: str, steps: int, repeats: int) -> tuple[float, int, int]:
+    """Seconds per ``env.step`` with uniform random actions; the state and action sizes."""
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    obs_dim = int(np.prod(env.observation_space.shape))
+    action_dim = int(np.prod(env.action_space.shape))
+    actions = np.random.default_rng(0).uniform(
+        env.action_space.low, env.action_space.high, size=(steps, action_dim)
+    )
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for a in actions:
+            _, _, terminated, truncated, _ = env.step(a)
+            if terminated or truncated:
+                env.reset()
+        best = min(best, (time.perf_counter() - t0) / steps)
+    env.close()
+    return best, obs_dim, action_dim
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--env", default="HalfCheetah-v5", help="the task whose sizes are used")
+    p.add_argument("--repeats", type=int, default=3, help="timings; the best is kept")
+    args = p.parse_args()
+    print(describe(("polyrl", "numpy", "jax", "gymnasium", "mujoco")))
+
+    env_seconds, obs_dim, action_dim = env_step_seconds(args.env, 2000, args.repeats)
+    params = VimeParams()
+    vime = make_vime(obs_dim, action_dim, params)
+    rng = np.random.default_rng(0)
+
+    def rows(n: int, dim: int) -> jax.Array:
+        return jnp.asarray(rng.normal(size=(n, dim)), jnp.float32)
+
+    pool = Pool(rows(POOL_ROWS, obs_dim), rows(POOL_ROWS, action_dim), rows(POOL_ROWS, obs_dim))
+    key = jax.random.key(0)
+    state, _ = vime.train(vime.init(key), pool, POOL_ROWS, key)
+    print(
+        f"\n{args.env}: states {obs_dim}, actions {action_dim}; env.step "
+        f"{env_seconds * 1e6:.0f} µs; BNN {params.hidden_sizes}, minibatch "
+        f"{params.minibatch_size}, {params.updates_per_batch} updates per batch\n"
+    )
+    print("| what | µs | per env step |")
+    print("|---|---|---|")
+
+    def line(what: str, seconds: float) -> None:
+        print(f"| {what} | {seconds * 1e6:.1f} | {seconds / env_seconds:.3f}x |")
+
+    second_order: dict[int, float] = {}  # batch size -> seconds per transition
+    for n in BATCHES:
+        batch = (rows(n, obs_dim), rows(n, action_dim), rows(n, obs_dim))
+        for form, fn in (("second-order", vime.second_order), ("exact", vime.exact)):
+            seconds = best_seconds(
+                lambda fn=fn, batch=batch: fn(state, *batch, key), 20, args.repeats
+            )
+            line(f"IG, {form}, per transition of a batch of {n}", seconds / n)
+            if form == "second-order":
+                second_order[n] = seconds / n
+    train_seconds = best_seconds(lambda: vime.train(state, pool, POOL_ROWS, key), 5, args.repeats)
+    line("one BNN update (of a 500-update call)", train_seconds / params.updates_per_batch)
+    queue = vime.normalizer()
+    ig = jnp.abs(rows(2048, 1)[:, 0])
+    line(
+        "the normalizer, per batch",
+        best_seconds(lambda: vime.normalize(queue, ig), 200, args.repeats),
+    )
+    for n in BATCHES:
+        # Each batch of n new transitions: their IG, then one training call of the BNN.
+        line(
+            f"VIME per env step, batches of {n} (second-order IG + a training call per batch)",
+            second_order[n] + train_seconds / n,
+        )
+
+
+if __name__ == "__main__":
+    main()
