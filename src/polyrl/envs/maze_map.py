@@ -23,7 +23,15 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from polyrl.envs.maze_drawing import GOAL_COLOR, PATH_COLOR, START_COLOR, draw_path, walls_image
+from polyrl.envs.maze_drawing import (
+    FREE_COLOR,
+    GOAL_COLOR,
+    PATH_COLOR,
+    START_COLOR,
+    WALL_COLOR,
+    draw_path,
+    walls_image,
+)
 from polyrl.envs.maze_layout import MazeLayout
 from polyrl.envs.quiet import make
 
@@ -119,6 +127,20 @@ class MazeMap:
         image = walls_image(self.walls, cell_pixels, marks)
         draw_path(image, self.to_cells(positions), self.height, cell_pixels, PATH_COLOR)
         return image
+
+    def picture_key(self) -> list[tuple[str, tuple[int, int, int]]]:
+        """What each colour of ``picture`` marks, (meaning, RGB): a picture's legend. The
+        start and goal cells are named where the maze has them fixed; where it draws them
+        anew each episode, the key says so."""
+        key = [("wall", WALL_COLOR), ("free cell", FREE_COLOR)]
+        if self.start is not None:
+            key.append(("start cell", START_COLOR))
+        if self.goal is not None:
+            key.append(("goal cell", GOAL_COLOR))
+        if self.start is None and self.goal is None:
+            key[-1] = ("free cell (start and goal drawn each episode)", FREE_COLOR)
+        key.append(("path", PATH_COLOR))
+        return key
 
 
 def maze_map_of(env_or_task: gymnasium.Env | str) -> MazeMap | None:

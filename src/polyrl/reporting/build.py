@@ -262,6 +262,14 @@ def _runs_table(
     )
 
 
+# What the paper's table sets beside ours, said under it: the same names, other tasks.
+RLLAB_BESIDE_V5 = (
+    "The paper's numbers are from rllab's versions of these tasks; ours are from "
+    "gymnasium's v5 MuJoCo tasks, whose models and rewards are not rllab's: each row sets "
+    "two tasks that share a name side by side, not two results on one task."
+)
+
+
 def _paper_section(doc: Document, by_task: dict, out: Path) -> None:
     rows = []
     for task, runs in sorted(by_task.items()):
@@ -304,6 +312,7 @@ def _paper_section(doc: Document, by_task: dict, out: Path) -> None:
     ]
     write_csv(out / "paper_table.csv", header, rows)
     doc.table(header, rows, "paper_table.csv")
+    doc.paragraph(RLLAB_BESIDE_V5)
 
 
 def _reached(run: RunRecord, threshold: SuccessThreshold | None) -> tuple[object, object]:

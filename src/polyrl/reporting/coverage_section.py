@@ -20,6 +20,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
+import matplotlib.lines
+import matplotlib.patches
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -37,6 +39,9 @@ from polyrl.reporting.run_records import RunRecord
 from polyrl.reporting.style import method_styles
 
 AREA_CELL = 0.05  # side of an area cell, position units (Maze2D's cells, else metres)
+# The area's unit where a task is no maze, so its positions are metres: squared metres,
+# counted in cells of AREA_CELL a side.
+AREA_UNIT = f"area visited (m², {AREA_CELL:g} m cells)"
 
 
 @dataclass(frozen=True)
@@ -88,7 +93,7 @@ def state_coverage_section(
         measure[label] = values
     seeds = len(next(iter(traces.values())))
     doc.heading(f"{task}: state coverage of each strategy")
-    unit = f"free cells visited (of {free})" if maze is not None else "area visited"
+    unit = f"free cells visited (of {free})" if maze is not None else AREA_UNIT
     doc.paragraph(
         f"Each strategy alone drives {task} for {steps} steps on each of {seeds} seed(s), "
         "with no learning and the parameters its training runs use. Noise strategies act "
@@ -104,7 +109,10 @@ def state_coverage_section(
     paths = f"{slug}_exploration_paths.png"
     if maze is not None:
         images = {k: maze.picture(broken_at_jumps(xy)) for k, xy in first.items()}
-        save(figures.pictures(f"{task}: paths under pure exploration, seed 0", images), out / paths)
+        fig = figures.pictures(
+            f"{task}: paths under pure exploration, seed 0", images, maze.picture_key()
+        )
+        save(fig, out / paths)
     else:
         save(
             figures.state_coverage(f"{task}: visited positions, seed 0", first, ("x", "y")),
@@ -177,7 +185,7 @@ def coverage_measure(task: str, positions: np.ndarray) -> tuple[float, str]:
     if maze is not None:
         visited = maze.free_cells_visited(positions)
         return float(visited), f"free cells visited (of {maze.free_cells})"
-    return float(visited_area(positions, AREA_CELL)), f"area visited ({AREA_CELL:g}-side cells)"
+    return float(visited_area(positions, AREA_CELL)), AREA_UNIT
 
 
 def _spread(values: list[float]) -> str:
@@ -233,7 +241,11 @@ def _bars(title: str, values: dict[str, list[float]], ylabel: str) -> Figure:
         ax.bar(i, v.mean(), color=colour, alpha=0.45, edgecolor=colour)
         jitter = np.linspace(-0.15, 0.15, len(v)) if len(v) > 1 else np.zeros(1)
         ax.plot(i + jitter, v, linestyle="none", marker=styles[label]["marker"], color=colour)
-    ax.set_xticks(range(len(labels)), labels, rotation=15)
-    ax.set(ylabel=ylabel, title=title)
+    # Slanted and anchored at their right end: side by side, long names ran into each other.
+    ax.set_xticks(range(len(labels)), labels, rotation=25, ha="right", rotation_mode="anchor")
+    ax.set(xlabel="strategy (alone, no learning)", ylabel=ylabel, title=title)
+    bar = matplotlib.patches.Patch(facecolor="grey", alpha=0.45, edgecolor="grey")
+    seed = matplotlib.lines.Line2D([], [], color="grey", marker="o", linestyle="none")
+    ax.legend([bar, seed], ["mean over seeds", "one seed"], fontsize=8)
     fig.tight_layout()
     return fig

@@ -14,6 +14,7 @@ from polyrl.envs import MazeMap, maze_map_of
 from polyrl.reporting import figures
 from polyrl.reporting.action_maps import broken_at_jumps
 from polyrl.reporting.document import Document
+from polyrl.reporting.method_names import display_name
 from polyrl.reporting.outputs import save, slugify, write_csv
 from polyrl.reporting.run_records import RunRecord
 from polyrl.reporting.task_labels import task_env
@@ -35,7 +36,10 @@ def exploration_figures(doc: Document, task: str, slug: str, methods: dict, out:
         name = f"{slug}_{slugify(label)}_actions.png"
         save(
             figures.action_maps(
-                f"{task}, {label} (seed {run.seed}): exploratory actions", episodes, low, high
+                f"{task}, {display_name(label)} (seed {run.seed}): exploratory actions",
+                episodes,
+                low,
+                high,
             ),
             out / name,
         )
@@ -45,7 +49,7 @@ def exploration_figures(doc: Document, task: str, slug: str, methods: dict, out:
             "first and last exploration phase.",
         )
         if "position" in data:
-            positions[f"{label} (seed {run.seed})"] = data["position"]
+            positions[f"{display_name(label)}, seed {run.seed}"] = data["position"]
         if run.explorer == "polyrl":
             chain_section(doc, task, slug, label, run, data, out)
     if positions:
@@ -53,7 +57,9 @@ def exploration_figures(doc: Document, task: str, slug: str, methods: dict, out:
         maze = task_maze_map(task)
         if maze is not None:
             images = {k: maze.picture(broken_at_jumps(xy)) for k, xy in positions.items()}
-            fig = figures.pictures(f"{task}: exploration paths in the maze", images)
+            fig = figures.pictures(
+                f"{task}: exploration paths in the maze", images, maze.picture_key()
+            )
         else:
             axes = ("x (m)", "height z (m)") if _planar(task) else ("x (m)", "y (m)")
             fig = figures.state_coverage(
@@ -83,7 +89,11 @@ def chain_section(doc, task, slug, label, run: RunRecord, data, out: Path) -> No
         return
     max_lag = int(min(3 * lp / b0, max(len(s) for s in segments) - 2))
     fig, lags, corr = figures.chain_correlation(
-        f"{task}, {label}: bond correlation of the action chain", segments, b0, lp, max_lag
+        f"{task}, {display_name(label)}: bond correlation of the action chain",
+        segments,
+        b0,
+        lp,
+        max_lag,
     )
     name = f"{slug}_{slugify(label)}_chain.png"
     save(fig, out / name)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 
 import matplotlib
+import matplotlib.patches
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -14,13 +15,15 @@ from matplotlib.figure import Figure
 from polyrl.diagnostics import bond_correlation
 from polyrl.reporting.action_maps import principal_plane
 from polyrl.reporting.chain_plots import correlation_figure
+from polyrl.reporting.method_names import display_name
 from polyrl.reporting.style import method_styles
 
 
 def learning_curves(
     task: str, curves: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]]
 ) -> Figure:
-    """Mean evaluation return against env steps with a 95% bootstrap band per method.
+    """Mean evaluation return against env steps with a 95% bootstrap band per method,
+    each named in the legend by its display name (``method_names``).
 
     Args:
         curves: label -> (steps (K,), mean (K,), low (K,), high (K,), number of seeds).
@@ -38,16 +41,19 @@ def learning_curves(
             markersize=4,
             markevery=max(1, len(steps) // 8),
             lw=1.8,
-            label=f"{label} (n={n} seeds)",
+            label=f"{display_name(label)} (n={n} seeds)",
         )
         ax.fill_between(steps, low, high, color=st["color"], alpha=0.18, lw=0)
     ax.set(
-        xlabel="environment steps (exploration phase included)",
-        ylabel="mean evaluation return",
+        xlabel="environment steps (exploration phases included)",
+        ylabel="evaluation return (mean over seeds)",
         title=f"{task}: evaluation return, mean and 95% CI over seeds",
     )
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    # The bands are marks too: one legend entry says what every band is.
+    handles, labels = ax.get_legend_handles_labels()
+    band = matplotlib.patches.Patch(color="grey", alpha=0.3, lw=0)
+    ax.legend([*handles, band], [*labels, "shaded: 95% bootstrap CI"], fontsize=8)
     fig.tight_layout()
     return fig
 
@@ -141,17 +147,33 @@ def state_coverage(
     return fig
 
 
-def pictures(title: str, images: dict[str, np.ndarray]) -> Figure:
-    """RGB images side by side (the maze with each method's exploration path)."""
+def pictures(
+    title: str,
+    images: dict[str, np.ndarray],
+    key: list[tuple[str, tuple[int, int, int]]] | None = None,
+) -> Figure:
+    """RGB images side by side (the maze with each method's exploration path), each titled
+    by its key in ``images``, and below them ``key``: what each colour of the pictures
+    marks, (meaning, RGB 0-255), e.g. the maze's start and goal cells."""
     cols = len(images)
-    fig, axes = plt.subplots(1, cols, figsize=(max(5.0, 3.6 * cols), 4.0), dpi=100, squeeze=False)
+    fig, axes = plt.subplots(
+        1, cols, figsize=(max(5.0, 3.6 * cols), 4.3 if key else 4.0), dpi=100,
+        squeeze=False, layout="constrained",
+    )  # fmt: skip
     for ax, (label, image) in zip(axes[0], images.items(), strict=True):
         ax.imshow(image)
         ax.set_title(label)
         ax.set_axis_off()
-    # Wrapped: one picture of a long task id (gymnasium_robotics:...) is narrower than it.
-    fig.suptitle(title, wrap=True)
-    fig.tight_layout()
+    fig.suptitle(title)
+    if key:
+        patches = [
+            matplotlib.patches.Patch(facecolor=np.array(rgb) / 255, edgecolor="black", lw=0.5)
+            for _, rgb in key
+        ]
+        fig.legend(
+            patches, [meaning for meaning, _ in key], loc="outside lower center",
+            ncol=len(key) if cols >= 3 else 2, fontsize=9, frameon=False,
+        )  # fmt: skip
     return fig
 
 

@@ -10,6 +10,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 
 from polyrl import atomic
+from polyrl.reporting.title_fit import fit_titles
 
 
 def slugify(label: str) -> str:
@@ -31,7 +32,8 @@ def task_slug(task: str) -> str:
 
 
 def save(fig, path: Path) -> None:
-    """Write ``fig`` to ``path`` and free it."""
+    """Write ``fig`` to ``path``, its titles wrapped to fit it (``title_fit``), and free it."""
+    fit_titles(fig)
     atomic.save_figure(path, fig)
     plt.close(fig)
 

@@ -13,6 +13,7 @@ same number of values for every strategy make an equal tuning budget.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import defaultdict
 from dataclasses import dataclass
@@ -28,6 +29,7 @@ import numpy as np
 from polyrl.reporting.coverage_section import coverage_measure
 from polyrl.reporting.document import Document
 from polyrl.reporting.exploration_runs import ExplorationRecord, params_key
+from polyrl.reporting.method_names import display_name
 from polyrl.reporting.methods import setting_items
 from polyrl.reporting.outputs import save, task_slug, write_csv
 from polyrl.reporting.run_records import RunRecord
@@ -228,33 +230,86 @@ def sensitivity_section(
     return curves
 
 
-def _figure(task: str, curves: list[Sensitivity], coverage_unit: str | None):
+def _figure(task: str, curves: list[Sensitivity], coverage_unit: str | None) -> plt.Figure:
+    """One panel per strategy: its mean final return with the 95% CI at each value of its
+    setting, the chosen value starred, and (right axis, dashed) the coverage of the
+    strategy alone; one legend below the panels names each mark."""
     fig, axes = plt.subplots(
-        1, len(curves), figsize=(3.2 * len(curves), 3.3), dpi=100, squeeze=False
-    )
+        1, len(curves), figsize=(max(5.0, 3.4 * len(curves)), 3.8), dpi=100, squeeze=False,
+        layout="constrained",
+    )  # fmt: skip
+    handles: dict[str, object] = {}
     for ax, c, colour in zip(axes[0], curves, COLOURS, strict=False):
         x = np.array([p.value for p in c.points])
         mean = np.array([p.final_mean for p in c.points])
         err = np.array([[p.final_mean - p.final_low, p.final_high - p.final_mean]
                         for p in c.points])  # fmt: skip
-        ax.errorbar(x, mean, yerr=err.T, color=colour, marker="o", capsize=3)
+        bars = ax.errorbar(x, mean, yerr=err.T, color=colour, marker="o", capsize=3)
+        handles.setdefault("final return: mean over seeds, 95% CI", bars)
         chosen = next(p for p in c.points if p.value == c.chosen)
-        ax.plot([chosen.value], [chosen.final_mean], marker="*", markersize=14, color="black")
+        (star,) = ax.plot(
+            [chosen.value], [chosen.final_mean], marker="*", markersize=14, color="black",
+            linestyle="none",
+        )  # fmt: skip
+        handles.setdefault("value the tuning rule chose", star)
         ax.set_xscale("log")
-        # Log axes label their minor ticks too, which overlap over one decade.
+        # The tried values as the ticks, written plainly: a log axis over about one decade
+        # labels 3×10⁻², 4×10⁻², ... , which run into each other.
+        ax.xaxis.set_major_locator(matplotlib.ticker.FixedLocator(x))
+        ax.xaxis.set_major_formatter(matplotlib.ticker.FixedFormatter([f"{v:g}" for v in x]))
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-        ax.set(xlabel=c.setting.rpartition(".")[2], title=c.method)
-        if ax is axes[0][0]:
-            ax.set_ylabel("final return")
+        ax.tick_params(axis="x", labelsize=8)
+        ax.set(xlabel=setting_axis_label(c), ylabel="final evaluation return")
+        ax.set_title(display_name(c.method), fontsize=10)
         cov = [p.coverage for p in c.points]
         if coverage_unit and all(v is not None for v in cov):
             twin = ax.twinx()
-            twin.plot(x, cov, color="grey", linestyle="--", marker="s", markersize=3)
+            (line,) = twin.plot(x, cov, color="grey", linestyle="--", marker="s", markersize=3)
+            handles.setdefault(f"{coverage_unit} of the strategy alone (right axis)", line)
             twin.set_ylabel(coverage_unit, fontsize=8)
         ax.grid(alpha=0.3)
-    fig.suptitle(f"{task}: sensitivity", fontsize=10)
-    fig.tight_layout()
+    # The entries side by side where the panels are wide enough, else one above another.
+    fig.legend(
+        list(handles.values()), list(handles), loc="outside lower center",
+        ncol=len(handles) if len(curves) >= 3 else 1, fontsize=8, frameon=False,
+    )  # fmt: skip
+    fig.suptitle(f"{task}: final return against each strategy's setting", fontsize=10)
+    for ax in axes[0]:
+        _thin_tick_labels(ax)
     return fig
+
+
+def _thin_tick_labels(ax: plt.Axes) -> None:
+    """Label every second, third, ... tried value, the ticks kept, until no two x tick
+    labels of ``ax`` overlap as drawn: values close on a log axis (0.0004, 0.00126) have
+    labels wider than the way between them."""
+    values = list(ax.xaxis.get_major_locator().tick_values(0, 1))
+    texts = [f"{v:g}" for v in values]
+    renderer = ax.figure.canvas.get_renderer()
+    for every in range(1, len(values) + 1):
+        shown = [t if i % every == 0 else "" for i, t in enumerate(texts)]
+        ax.xaxis.set_major_formatter(matplotlib.ticker.FixedFormatter(shown))
+        ax.figure.canvas.draw()  # lays the figure out as saved, so the extents are final
+        boxes = [t.get_window_extent(renderer) for t in ax.get_xticklabels() if t.get_text()]
+        if not any(a.overlaps(b) for a, b in itertools.pairwise(boxes)):
+            return
+
+
+def setting_axis_label(curve: Sensitivity) -> str:
+    """The varied setting's name with its unit where the strategy declares one:
+    ``sigma (action units)``."""
+    # Imported here, as in _default: the strategies' declarations are needed only here.
+    from polyrl.explore import explorer_names
+    from polyrl.explore.base import params_class
+    from polyrl.explore.params import declared
+
+    section, _, key = curve.setting.partition(".")
+    unit = ""
+    strategy = curve.method.partition(" + ")[0]
+    if section == "explorer" and strategy in explorer_names():
+        setting = declared(params_class(strategy)).get(key)
+        unit = setting.unit if setting is not None else ""
+    return f"{key.rpartition('.')[2]} ({unit})" if unit else key.rpartition(".")[2]
 
 
 def _method(run: RunRecord) -> str:

@@ -16,6 +16,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import matplotlib.lines
+import matplotlib.patches
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -24,6 +26,7 @@ import numpy as np
 from polyrl.envs.catalog import SuccessThreshold
 from polyrl.reporting.document import Document
 from polyrl.reporting.estimators import iqm, pair_counts
+from polyrl.reporting.method_names import display_name
 from polyrl.reporting.methods import group_by_method, is_polyrl
 from polyrl.reporting.outputs import save, write_csv
 from polyrl.reporting.run_records import RunRecord
@@ -36,6 +39,10 @@ from polyrl.reporting.style import method_styles
 from polyrl.reporting.success import RELATIVE_TOLERANCE, failed, marked_p
 
 THRESHOLDS = np.linspace(0.0, 1.0, 101)  # normalized scores of the performance profile
+# How ``normalized_scores`` normalizes, as the figures write it under their titles.
+NORMALIZATION = (
+    "score = (final return - task's lowest) / (task's highest - lowest), over every run on the task"
+)
 METRICS = ("IQM", "median", "mean", "optimality gap")
 
 
@@ -107,8 +114,8 @@ def suite_aggregate_section(
     methods = sorted(scores, key=lambda m: -point[m][0])
     _aggregate_table(doc, scores, point, ci, methods, out)
     colours = {m: s["color"] for m, s in method_styles(list(scores)).items()}
-    _interval_figure(doc, point, ci, methods, colours, out)
-    _profile_figure(doc, profiles, profile_cis, methods, colours, out)
+    _interval_figure(doc, point, ci, methods, colours, out, len(tasks))
+    _profile_figure(doc, profiles, profile_cis, methods, colours, out, len(tasks))
     failures = _failures(by_task, scores, tasks, thresholds or {})
     return _against_best_baseline(doc, by_task, scores, failures, point, out, seed)
 
@@ -218,22 +225,60 @@ def _interval_figure(
     methods: list[str],
     colours: dict[str, str],
     out: Path,
+    n_tasks: int,
 ) -> None:
-    """The METRICS' point estimates and CIs (shapes as in ``_aggregate_table``), drawn."""
-    from rliable import plot_utils  # imported here: see _summary
-
-    fig, _ = plot_utils.plot_interval_estimates(
-        point, ci, list(METRICS), algorithms=methods, colors=colours, xlabel="normalized score",
-        subfigure_width=4.5, max_ticks=3,
-    )  # fmt: skip
-    # rliable sizes the figure for short names; make room for the method labels.
-    fig.tight_layout()
+    """The METRICS' point estimates and CIs (shapes as in ``_aggregate_table``) over
+    ``n_tasks`` tasks, drawn."""
+    fig = interval_estimates_figure(point, ci, methods, colours, n_tasks)
     save(fig, out / "aggregate_normalized_scores.png")
     doc.figure(
         out / "aggregate_normalized_scores.png",
         "Normalized final score across the tasks: point estimates and 95% stratified "
         "bootstrap CIs (optimality gap: lower is better).",
     )
+
+
+def interval_estimates_figure(
+    point: dict[str, np.ndarray],
+    ci: dict[str, np.ndarray],
+    methods: list[str],
+    colours: dict[str, str],
+    n_tasks: int,
+) -> plt.Figure:
+    """One panel per metric of METRICS, one row per method (its display name, in the
+    order of ``methods``): the 95% CI as a bar and the point estimate as a tick, with the
+    title, the axis's label and the normalization (``NORMALIZATION``) written on it.
+
+    Drawn here, not by rliable's plot_interval_estimates: that one writes its axis label
+    below the canvas, where the saved image cuts it, and has no room for a title."""
+    rows = len(methods)
+    fig, axes = plt.subplots(
+        1, len(METRICS), figsize=(11.0, 1.6 + 0.32 * rows), dpi=110, sharey=True,
+        layout="constrained",
+    )  # fmt: skip
+    for k, (ax, metric) in enumerate(zip(axes, METRICS, strict=True)):
+        for row, m in enumerate(methods):
+            low, high = ci[m][:, k]
+            ax.barh(row, high - low, left=low, height=0.6, color=colours[m], alpha=0.75)
+            ax.vlines(point[m][k], row - 0.3, row + 0.3, color="black", lw=1.5)
+        better = "lower is better" if metric == "optimality gap" else "higher is better"
+        ax.set_title(f"{metric} ({better})", fontsize=10)
+        ax.set_xlabel("normalized score")
+        ax.xaxis.set_major_locator(plt.MaxNLocator(4))
+        ax.grid(True, axis="x", alpha=0.3)
+    axes[0].set_yticks(range(rows), [display_name(m) for m in methods])
+    axes[0].invert_yaxis()  # the first method (the best IQM) on top
+    axes[0].set_ylabel("method")
+    handles = [
+        matplotlib.patches.Patch(color="grey", alpha=0.75),
+        matplotlib.lines.Line2D([], [], color="black", lw=1.5),
+    ]
+    fig.legend(
+        handles, ["95% stratified bootstrap CI", "point estimate"],
+        loc="outside lower center", ncol=2, fontsize=8, frameon=False,
+    )  # fmt: skip
+    fig.suptitle(f"Aggregate normalized final scores over {n_tasks} tasks\n{NORMALIZATION}")
+    return fig
 
 
 def _profile_figure(
@@ -243,9 +288,11 @@ def _profile_figure(
     methods: list[str],
     colours: dict[str, str],
     out: Path,
+    n_tasks: int,
 ) -> None:
-    """The performance profiles, a figure and its CSV: ``profiles[m]`` has shape
-    (len(THRESHOLDS),), ``profile_cis[m]`` shape (2, len(THRESHOLDS)), low and high."""
+    """The performance profiles over ``n_tasks`` tasks, a figure and its CSV:
+    ``profiles[m]`` has shape (len(THRESHOLDS),), ``profile_cis[m]`` shape
+    (2, len(THRESHOLDS)), low and high."""
     from rliable import plot_utils  # imported here: see _summary
 
     fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=110)
@@ -253,7 +300,11 @@ def _profile_figure(
         profiles, THRESHOLDS, performance_profile_cis=profile_cis, colors=colours, ax=ax,
         xlabel=r"normalized score $\tau$", ylabel=r"fraction of runs with score $> \tau$",
     )  # fmt: skip
-    ax.legend([plt.Line2D([0], [0], color=colours[m]) for m in methods], methods, fontsize=7)
+    handles = [plt.Line2D([0], [0], color=colours[m]) for m in methods]
+    band = matplotlib.patches.Patch(color="grey", alpha=0.3)
+    names = [display_name(m) for m in methods]
+    ax.legend([*handles, band], [*names, "shaded: 95% bootstrap CI"], fontsize=7)
+    ax.set_title(f"Performance profiles over {n_tasks} tasks\n{NORMALIZATION}", fontsize=9)
     fig.tight_layout()
     save(fig, out / "performance_profiles.png")
     write_csv(
