@@ -115,8 +115,9 @@ def success_threshold(
     """The success threshold polyrl knows for ``env_id`` made with ``env_kwargs`` and
     ``wrappers``, without building the task; None where it knows none.
 
-    The sparse locomotion tasks pay 1 on each step past their distance (any ``threshold``
-    kwarg moves the distance, not the rule), the maze and the room 1 on entering the goal,
+    The sparse locomotion tasks pay 1 on every step on which the torso is at least a
+    threshold ahead of its start along x (any ``threshold`` kwarg moves the distance, not
+    the rule), the maze and the room 1 on entering the goal,
     gymnasium-robotics' mazes 1 on each step within 0.45 of it (``reward_type="sparse"``,
     as registered; the dense reward is never 0, so it has none): on each, reached is a
     return above 0. A run with wrappers has none, since a wrapper may change what its

@@ -1,4 +1,5 @@
-"""Sparse-reward locomotion tasks: reward 1 once the torso has moved far enough forward.
+"""Sparse-reward locomotion tasks: reward 1 on every step on which the torso is at least a
+threshold ahead of its start along x, else 0.
 
 The 2021 form of PolyRL is evaluated on MuJoCo tasks whose dense reward is replaced by a
 sparse one: on each step the reward is 1 when the torso's x position has moved at least
