@@ -226,19 +226,23 @@ def test_tick_labels_do_not_run_into_each_other(drawn):
 
 
 def test_methods_go_by_their_display_names(drawn):
-    assert display_name("warmup + sac (strategy=polyrl-2021)") == "SAC, polyrl-2021 warm-up"
-    assert display_name("warmup + sac (polyrl-2021)") == "SAC, polyrl-2021 warm-up"
-    assert display_name("gaussian + ddpg (sigma=0.1)") == "gaussian + ddpg (sigma = 0.1)"
-    assert display_name("pink + ddpg") == "pink + ddpg"
+    warm_up = "SAC, PolyRL 2021 form warm-up"
+    assert display_name("warmup + sac (strategy=polyrl-2021)") == warm_up
+    assert display_name("warmup + sac (polyrl-2021)") == warm_up
+    assert display_name("gaussian + ddpg (sigma=0.1)") == "Gaussian + DDPG (sigma = 0.1)"
+    assert display_name("pink + ddpg") == "pink + DDPG"
+    assert display_name("polyrl + ddpg") == "PolyRL first form + DDPG"
+    assert display_name("none + sb3-trpo") == "SB3's TRPO"
+    assert display_name("vime + sb3-trpo") == "VIME + SB3's TRPO"
     warmups = [
         d for n, d in drawn.items() if n.startswith("warmups/") and n.endswith("_curves.png")
     ]
     assert [sorted(d.legend) for d in warmups] == [
-        ["SAC, polyrl-2021 warm-up (n=1 seeds)", "SAC, uniform warm-up (n=1 seeds)",
+        ["SAC, PolyRL 2021 form warm-up (n=1 seeds)", "SAC, uniform warm-up (n=1 seeds)",
          "shaded: 95% bootstrap CI"]
     ]  # fmt: skip
     aggregate = drawn["both/aggregate_normalized_scores.png"]
-    assert "gaussian + ddpg (sigma = 0.025)" in aggregate.texts
+    assert "Gaussian + DDPG (sigma = 0.025)" in aggregate.texts
     for name, d in drawn.items():
         internal = [t for t in d.texts if "warmup +" in t or "sigma=" in t or "strategy=" in t]
         assert internal == [], name
