@@ -201,3 +201,20 @@ def test_a_threshold_for_a_task_no_run_is_on_is_refused_and_nothing_written(runs
     assert main([*argv, "--success-threshold", "Hopper-v5"]) == 2
     assert "TASK=VALUE" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_a_threshold_given_by_env_id_reaches_a_task_that_runs_with_wrappers(tiny_run, tmp_path):
+    # A wrapped task's label carries its wrappers, so the catalogue gives it no threshold;
+    # a threshold given for its env id (or its whole label) applies to it. Pendulum's
+    # returns are all below 0: a threshold of -1e9 is reached by every run, one of 0 by none.
+    wrapped = [{"name": "gymnasium.wrappers:TimeLimit", "kwargs": {"max_episode_steps": 100}}]
+    root = tmp_path / "runs"
+    for explorer in ("polyrl", "gaussian"):
+        tiny_run(root / explorer, explorer=explorer, wrappers=wrapped, **TINY)
+    for given, reached in ((f"{PENDULUM}=-1e9", "1"), (f"{PENDULUM}=0", "0")):
+        out = tmp_path / f"report-{reached}"
+        assert main(["report", str(root), "--out", str(out), "--success-threshold", given]) == 0
+        (runs_csv,) = [read_csv(out / "runs.csv")]
+        assert [r["task"].startswith(f"{PENDULUM} ") for r in runs_csv] == [True, True]
+        assert {r["reached_final"] for r in runs_csv} == {reached}
+        assert "given to the report" in (out / "report.md").read_text()

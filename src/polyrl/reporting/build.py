@@ -94,7 +94,7 @@ def build_report(
     found, skipped = load_runs(paths)  # before anything is written: nothing readable, no folder
     tasks: dict[str, list[RunRecord]] = defaultdict(list)
     for r in found:
-        tasks[r.env].append(r)
+        tasks[r.task].append(r)  # as the task sections name them: kwargs and wrappers too
     thresholds = task_thresholds(tasks, success_thresholds)  # refused before anything is written
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -38,6 +38,17 @@ def is_polyrl(run: RunRecord) -> bool:
     return run.explorer == "warmup" and str(inner).startswith("polyrl")
 
 
+# Strategies besides PolyRL's forms that a report sets against the baselines: exploration
+# methods of their own that the seed paper compares with (VIME, its named baseline).
+STUDIED_STRATEGIES = ("vime",)
+
+
+def is_studied(run: RunRecord) -> bool:
+    """Whether a report compares the run's method against the baselines: a form of
+    PolyRL (``is_polyrl``) or another exploration method under study (VIME)."""
+    return is_polyrl(run) or run.explorer in STUDIED_STRATEGIES
+
+
 def setting_items(run: RunRecord) -> dict[str, object]:
     """Every setting of a run but its seed, as flat ``section.key`` entries (the
     ``env_kwargs`` one per keyword: ``loop.env_kwargs.NAME``)."""

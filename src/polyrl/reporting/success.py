@@ -61,20 +61,27 @@ def task_thresholds(
     """Each task's success threshold: the one given, else the catalogue's where every run
     of the task has it (a run with wrappers or a dense reward_type has none), else None.
 
+    ``by_task`` is keyed by the report's task labels (``reporting.task_labels``: the env
+    id, with its env kwargs and wrappers where runs give any). A threshold is given for a
+    label, or for an env id, which gives it to every task on that env; a label's own
+    wins over its env id's.
+
     Raises:
         ValueError: for a threshold given for a task with no run in the report.
     """
     given = dict(given or {})
-    unknown = sorted(set(given) - set(by_task))
+    envs = {runs[0].env for runs in by_task.values() if runs}
+    unknown = sorted(set(given) - set(by_task) - envs)
     if unknown:
         raise ValueError(
             f"a success threshold is given for {', '.join(unknown)}, which no run of the "
-            f"report is on; its tasks: {', '.join(sorted(by_task))}"
+            f"report is on; its tasks: {', '.join(sorted(set(by_task) | envs))}"
         )
     out: dict[str, SuccessThreshold | None] = {}
     for task, runs in by_task.items():
-        if task in given:
-            out[task] = SuccessThreshold(given[task], strict=False, why="given to the report")
+        value = given.get(task, given.get(runs[0].env) if runs else None)
+        if value is not None:
+            out[task] = SuccessThreshold(value, strict=False, why="given to the report")
             continue
         found = {_catalogue_threshold(r) for r in runs}
         out[task] = found.pop() if len(found) == 1 else None

@@ -19,7 +19,7 @@ from polyrl.reporting.accounting_section import accounting_table
 from polyrl.reporting.document import Document
 from polyrl.reporting.estimators import pair_counts
 from polyrl.reporting.exploration_section import exploration_figures
-from polyrl.reporting.methods import group_by_method, is_polyrl
+from polyrl.reporting.methods import group_by_method, is_studied
 from polyrl.reporting.outputs import save, task_slug, write_csv
 from polyrl.reporting.run_records import RunRecord
 from polyrl.reporting.statistics import (
@@ -264,10 +264,11 @@ def _probability_of_improvement(
     out: Path,
     threshold: SuccessThreshold | None,
 ) -> None:
-    """P(PolyRL variant > baseline) on final returns, with its 95% CI, for each pair, and
-    how many of the pairs of runs behind it both failed or tied: a table and its CSV;
-    nothing where the task has no PolyRL method or no baseline."""
-    polyrl = sorted(lbl for lbl in methods if is_polyrl(methods[lbl][0]))
+    """P(method under study > baseline) on final returns, with its 95% CI, for each pair,
+    and how many of the pairs of runs behind it both failed or tied: a table and its CSV;
+    nothing where the task has no method under study (a PolyRL form or VIME,
+    ``is_studied``) or no baseline."""
+    polyrl = sorted(lbl for lbl in methods if is_studied(methods[lbl][0]))
     baselines = sorted(lbl for lbl in methods if lbl not in polyrl)
     tol = tolerance([r for rs in methods.values() for r in rs])
     poi_rows = []
@@ -293,10 +294,10 @@ def _probability_of_improvement(
         poi_rows,
     )  # fmt: skip
     doc.paragraph(
-        "Probability that a run of the PolyRL method ends above a run of the "
-        "baseline (0.5: no difference), with its 95% bootstrap CI; a pair of runs that "
-        "both failed the success threshold, or whose final returns lie within the "
-        "tolerance, counts one half, and the last two columns say how many pairs did:"
+        "Probability that a run of the method under study (a PolyRL form, or VIME) ends "
+        "above a run of the baseline (0.5: no difference), with its 95% bootstrap CI; a "
+        "pair of runs that both failed the success threshold, or whose final returns lie "
+        "within the tolerance, counts one half, and the last two columns say how many pairs did:"
     )
     doc.table(
         ["PolyRL method", "baseline", "P(PolyRL > baseline)", "95% CI", "both fail", "ties"],
