@@ -20,7 +20,7 @@ from matplotlib.transforms import Bbox
 from polyrl import atomic
 from polyrl.envs.maze_drawing import GOAL_COLOR, START_COLOR
 from polyrl.explore.trace import ExplorationTrace
-from polyrl.reporting import figures
+from polyrl.reporting import figures, statistics
 from polyrl.reporting.build import build_report
 from polyrl.reporting.coverage_section import AREA_UNIT, coverage_measure, state_coverage_section
 from polyrl.reporting.document import Document
@@ -151,6 +151,9 @@ def draw_all(root: Path, warmups: Path, out: Path) -> dict[str, Drawn]:
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(atomic, "save_figure", catch)
+        # The figures' layout, not their intervals, is under test: 200 bootstrap resamples
+        # draw the same marks as the report's 2,000, in a tenth of the time.
+        patch.setattr(statistics, "BOOTSTRAP_REPS", 200)
         build_report([root], out / "both")
         build_report([warmups], out / "warmups")
         by_task: dict[str, list] = {}
