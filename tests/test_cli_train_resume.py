@@ -12,10 +12,12 @@ import sys
 import time
 from pathlib import Path
 
+import jax
 import numpy as np
 import pytest
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
+from polyrl.training.jax_run import restore_run
 from polyrl.training.run_dir import RunDirectory
 
 COMMON = [
@@ -32,6 +34,15 @@ LOOPS = {
     "polyrl": [
         "--explorer", "polyrl", "--agent", "ddpg", "--exploration-steps", "300",
         "--policy-steps", "300", "--block-size", "100",
+    ],
+    # Plain loop with VIME's bonus: the BNN, its Adam state, the buffer's statistics, the
+    # queue of medians, VIME's key and the bonus column, all in the checkpoint (the BNN
+    # trains every 300 steps, so checkpoints fall between its trainings and a block's
+    # bonus is computed after a resume from the restored model).
+    "vime": [
+        "--explorer", "vime", "--agent", "ddpg", "--eta", "0.5", "--hidden-units", "8",
+        "--weight-samples", "2", "--updates-per-batch", "20", "--minibatch-size", "8",
+        "--min-pool-size", "100", "--model-every", "300",
     ],
 }  # fmt: skip
 
@@ -96,6 +107,17 @@ def test_killed_and_resumed_run_matches_an_uninterrupted_one(tmp_path, loop, met
         whole, "train/episode_return"
     )
     assert json.loads((killed / "status.json").read_text())["state"] == "completed"
+    if loop == "vime":
+        rows = metrics_rows(killed, timing=False)
+        assert float(rows[-1]["bonus_mean"]) > 0 and int(rows[-1]["model_updates"]) == 6 * 20
+        a, b = (restore_run(d).loop for d in (whole, killed))
+        assert a.bonus.model_updates == b.bonus.model_updates == 6 * 20
+        vime_a, vime_b = (
+            jax.tree.leaves((s.bonus.model, s.bonus.queue, s.bonus.key, s.replay.data))
+            for s in (a, b)
+        )
+        assert len(vime_a) == len(vime_b)
+        assert all(np.array_equal(x, y) for x, y in zip(vime_a, vime_b, strict=True))
     if loop == "polyrl":
         a, b = RunDirectory(whole).read_exploration(), RunDirectory(killed).read_exploration()
         # The exploration phase of each 600-step cycle: three whole and 200 steps of a fourth.

@@ -253,14 +253,17 @@ def test_metrics_and_tensorboard_have_the_bonus_columns(runs):
     assert set(BONUS_COLUMNS) | {"model_updates"} <= set(events.Tags()["scalars"])
 
 
-@pytest.mark.parametrize("agent", [a for a in learner_names() if a != "sb3-trpo"])
+# VIME runs with sb3-trpo here and with polyrl's own off-policy learners
+# (tests/test_vime_off_policy.py); SB3's off-policy learners have no bonus column.
+@pytest.mark.parametrize("agent", [a for a in learner_names() if a not in vime.VIME_AGENTS])
 def test_vime_with_any_other_learner_is_refused_and_writes_nothing(tmp_path, capsys, agent):
     out = tmp_path / "run"
     argv = ["train", "--agent", agent, "--explorer", "vime", "--env", "Pendulum-v1"]
     assert main([*argv, "--steps", "100", "--out", str(out), "--no-progress"]) == 2
     assert not out.exists()
     err = capsys.readouterr().err
-    assert "runs with agent sb3-trpo only" in err and f"not with {agent}" in err
+    assert "sb3-trpo's rollouts or of polyrl's own ddpg, td3 and sac" in err
+    assert f"not with {agent}" in err
 
 
 def test_vime_settings_come_from_a_config_file_and_the_command_line(tmp_path, capsys):

@@ -28,7 +28,8 @@ the learners' pieces. Its params (``VimeParams``, re-exported here) are declared
 ``vime``, so that defaults, bounds, config files and ``--help`` read one declaration, as
 every strategy's do. The loop is the integration's work (``integrations.sb3_vime``, with
 sb3-contrib's TRPO: the FIFO pool, training once it holds ``min_pool_size`` transitions,
-no bonus on the first batch, r + η·IG in the rollout's rewards).
+no bonus on the first batch, r + η·IG in the rollout's rewards; ``training.vime_bonus``
+in polyrl's plain off-policy loop: the replay buffer as the pool, a bonus column in it).
 
 Units: IG in nats; states and actions as the env gives them (standardized inside).
 Keys: any JAX PRNG key, typed (``jax.random.key``) or raw uint32, as the learners keep.
@@ -36,6 +37,7 @@ Keys: any JAX PRNG key, typed (``jax.random.key``) or raw uint32, as the learner
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -44,10 +46,17 @@ from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 import optax
 
 # VIME's settings are declared without JAX, beside the strategies (explore.vime).
-from polyrl.explore.vime import EXACT_UPDATES, IG_METHODS, VimeParams  # noqa: F401
+from polyrl.explore.vime import (  # noqa: F401
+    AUTO_NOISE,
+    EXACT_UPDATES,
+    IG_METHODS,
+    VIME_AGENTS,
+    VimeParams,
+)
 
 # Added to a pool's sd before dividing, as the authors' code does: a constant dimension
 # (sd 0) standardizes to 0 instead of NaN.
@@ -439,6 +448,7 @@ class Vime:
     ig = vime.second_order(state, obs, action, next_obs, key)       # (B,)
     ig = vime.exact(state, obs, action, next_obs, key)              # (B,)
     bonus, queue = vime.normalize(queue, ig)
+    bonus, queue = vime.normalized_gain(state, queue, obs, action, next_obs, key)  # both
     """
 
     params: VimeParams
@@ -450,6 +460,7 @@ class Vime:
     second_order: Callable[..., jax.Array]
     exact: Callable[..., jax.Array]
     normalize: Callable[[NormalizerState, jax.Array], tuple[jax.Array, NormalizerState]]
+    normalized_gain: Callable[..., tuple[jax.Array, NormalizerState]]
 
     @property
     def information_gain(self) -> Callable[..., jax.Array]:
@@ -477,6 +488,19 @@ def make_vime(obs_dim: int, action_dim: int, params: VimeParams) -> Vime:
         x, y = standardize(state.standardizer, obs, action, next_obs)
         return elbo_loss(state.posterior, x, y, key, params)
 
+    gain = information_gain if params.information_gain == "second_order" else exact_information_gain
+
+    def normalized_gain(
+        state: VimeState,
+        queue: NormalizerState,
+        obs: jax.Array,
+        action: jax.Array,
+        next_obs: jax.Array,
+        key: jax.Array,
+    ) -> tuple[jax.Array, NormalizerState]:
+        # One batch's IG (by params) and its normalization in one call: the bonus / η.
+        return normalize(queue, gain(state, obs, action, next_obs, key, params))
+
     return Vime(
         params=params,
         obs_dim=obs_dim,
@@ -487,4 +511,32 @@ def make_vime(obs_dim: int, action_dim: int, params: VimeParams) -> Vime:
         second_order=jax.jit(partial(information_gain, params=params)),
         exact=jax.jit(partial(exact_information_gain, params=params)),
         normalize=jax.jit(normalize),
+        normalized_gain=jax.jit(normalized_gain),
     )
+
+
+# The settings of the loops around the core (the bonus's weight, the BNN's schedule, the
+# inner strategy): no input of its functions, so runs that differ in them alone share
+# one compilation. Each is set to one value in the key of the shared bundle.
+_LOOP_SETTINGS = {"eta": 0.0, "model_every": 1, "noise": AUTO_NOISE, "noise_params": {}}
+_SHARED: dict[tuple[int, int, str], Vime] = {}
+
+
+def jitted_vime(obs_dim: int, action_dim: int, params: VimeParams) -> Vime:
+    """VIME's jitted functions for these sizes and settings, built once per process: two
+    runs of one process (a test's, a sweep worker's) share their compilations, and so do
+    runs that differ only in the loop's settings (η among them: the loops read η from
+    their own params)."""
+    core = dataclasses.replace(params, **_LOOP_SETTINGS)
+    key = (obs_dim, action_dim, repr(core))  # params hold a table, so are not hashable
+    if key not in _SHARED:
+        _SHARED[key] = make_vime(obs_dim, action_dim, core)
+    return _SHARED[key]
+
+
+def queue_mean(queue: NormalizerState) -> float:
+    """The mean of the queued medians the last batch's IG was divided by (nats); NaN
+    before the first batch (a host read of the queue)."""
+    medians = np.asarray(queue.medians)
+    filled = min(int(queue.count), medians.shape[0])
+    return float(medians[:filled].mean()) if filled else math.nan

@@ -84,6 +84,14 @@ def not_applied(config: dict[str, Any]) -> list[str]:
             f"alpha_lr = {learner['alpha_lr']!r}: SB3 trains SAC's temperature at its one "
             f"learning_rate ({learner['critic_lr']!r})"
         )
+    if loop["explorer"] == "vime":  # the settings of VIME in the plain off-policy loop
+        explorer = config["explorer"]
+        lines += [
+            f"{k} = {explorer[k]!r}: polyrl's off-policy loop's alone (TRPO acts with its "
+            "own policy and trains the BNN after each rollout)"
+            for k in ("model_every", "noise", "noise_params")
+            if k in explorer
+        ]
     if loop["explorer"] == "gsde" and loop["random_steps"]:
         lines.append(
             f"random_steps = {loop['random_steps']!r}: gSDE explores from the first step "
@@ -112,6 +120,15 @@ def _declare(name: str, twin: str, explorer: str, **more: Any) -> LearnerDeclara
     )
 
 
+# VIME's bonus runs with TRPO here and with polyrl's own off-policy learners, whose replay
+# buffer keeps it (polyrl.training.vime_bonus); SB3's replay buffers have no bonus column.
+_NO_VIME = {
+    "refused_explorers": {
+        "vime": "adds its bonus to the rewards of sb3-trpo's rollouts or of polyrl's own "
+        "ddpg, td3 and sac (their replay buffer keeps it), and runs with those only"
+    }
+}
+
 # What each explores with where no strategy is named: DDPG and TD3 their usual Gaussian
 # action noise (polyrl's gaussian, its σ from the preset), SAC and TRPO their own
 # stochastic policies (SAC after random_steps of uniform actions). TRPO has no JAX twin;
@@ -119,10 +136,17 @@ def _declare(name: str, twin: str, explorer: str, **more: Any) -> LearnerDeclara
 SB3_LEARNERS: dict[str, LearnerDeclaration] = {
     d.name: d
     for d in (
-        _declare("sb3-ddpg", "ddpg", "gaussian", check=one_learning_rate),
-        _declare("sb3-td3", "td3", "gaussian", check=one_learning_rate),
+        _declare("sb3-ddpg", "ddpg", "gaussian", check=one_learning_rate, **_NO_VIME),
+        _declare("sb3-td3", "td3", "gaussian", check=one_learning_rate, **_NO_VIME),
         # gSDE lives inside SB3's SAC policy (use_sde=True): it runs with this learner only.
-        _declare("sb3-sac", "sac", "none", own_explorers=("gsde",), check=one_learning_rate),
+        _declare(
+            "sb3-sac",
+            "sac",
+            "none",
+            own_explorers=("gsde",),
+            check=one_learning_rate,
+            **_NO_VIME,
+        ),
         _declare(
             "sb3-trpo",
             "ddpg",
@@ -132,13 +156,7 @@ SB3_LEARNERS: dict[str, LearnerDeclaration] = {
                 "explores through its own Gaussian policy, with VIME's bonus in its rewards "
                 "or without"
             ),
-            # VIME's bonus goes into TRPO's rollout rewards (integrations.sb3_vime); the
-            # off-policy learners with VIME are not implemented.
-            own_explorers=("vime",),
-            own_reasons={
-                "vime": "adds its bonus to the rewards of sb3-trpo's rollouts (VIME with "
-                "DDPG, TD3 or SAC is not implemented)"
-            },
+            # VIME's bonus goes into TRPO's rollout rewards (integrations.sb3_vime).
             refused_loop={**_REFUSED_LOOP, **_REFUSED_TRPO_LOOP},
             refused_agent=_REFUSED_TRPO_AGENT,
         ),

@@ -37,11 +37,9 @@ same seed.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from dataclasses import dataclass
-from functools import cache
 from typing import Any
 
 import jax
@@ -49,9 +47,16 @@ import jax.numpy as jnp
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-from polyrl.agents.vime import NormalizerState, Pool, Vime, VimeParams, VimeState, make_vime
+from polyrl.agents.vime import (
+    NormalizerState,
+    Pool,
+    VimeParams,
+    VimeState,
+    jitted_vime,
+    queue_mean,
+)
 
-__all__ = ["RolloutBonus", "VimeBonus"]
+__all__ = ["RolloutBonus", "VimeBonus", "jitted_vime"]
 
 # The share of a batch's BNN updates whose mean minibatch loss is recorded as the model's
 # loss after training (the last tenth: one minibatch of 10 is too noisy alone).
@@ -213,23 +218,3 @@ class VimeBonus(BaseCallback):
             column[rows] = values
         self._write = int((self._write + obs.shape[0]) % n)
         self.pool_filled = min(n, self.pool_filled + obs.shape[0])
-
-
-def jitted_vime(obs_dim: int, action_dim: int, params: VimeParams) -> Vime:
-    """VIME's jitted functions for these sizes and settings, built once per process: two
-    runs of one process (a test's, a sweep worker's) share their compilations. η is no
-    input of theirs, so runs that differ in η alone share them too (the bonus reads η from
-    its own params)."""
-    return _jitted_vime(obs_dim, action_dim, dataclasses.replace(params, eta=0.0))
-
-
-@cache
-def _jitted_vime(obs_dim: int, action_dim: int, params: VimeParams) -> Vime:
-    return make_vime(obs_dim, action_dim, params)
-
-
-def queue_mean(queue: NormalizerState) -> float:
-    """The mean of the queued medians the last batch's IG was divided by (nats)."""
-    medians = np.asarray(queue.medians)
-    filled = min(int(queue.count), medians.shape[0])
-    return float(medians[:filled].mean()) if filled else math.nan

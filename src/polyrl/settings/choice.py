@@ -61,6 +61,13 @@ def choose(agent: str, explorer: str | None, algorithm: str, random_steps: int |
     if algorithm == AUTO:
         algorithm_1 = explorer == "polyrl" and not learner.plain_loop_only
         algorithm = "polyrl-ddpg" if algorithm_1 else "off-policy"
+    if explorer == "vime" and algorithm == "polyrl-ddpg":
+        raise ValueError(
+            "explorer 'vime' adds its bonus to the rewards of the plain off-policy loop's "
+            "replay buffer and cannot run in Algorithm 1 (algorithm polyrl-ddpg, whose "
+            "exploration is its chain); set algorithm to off-policy (or auto), got "
+            f"{algorithm!r}"
+        )
     if learner.plain_loop_only and algorithm != "off-policy":
         raise ValueError(
             f"algorithm must be off-policy for {learner.name} ({learner.library} runs its own "
@@ -86,6 +93,11 @@ def _check_strategy(learner: LearnerDeclaration, explorer: str) -> None:
         raise ValueError(
             f"explorer {explorer!r} {what} and runs with agent {owner.name} only, not with "
             f"{learner.name}; use --agent {owner.name}, or another explorer"
+        )
+    if explorer in learner.refused_explorers:
+        raise ValueError(
+            f"explorer {explorer!r} {learner.refused_explorers[explorer]}, not with "
+            f"{learner.name}; use another agent or another explorer"
         )
     if learner.explorers is not None and explorer not in learner.explorers:
         allowed = " or ".join(learner.explorers)

@@ -41,6 +41,8 @@ class LearnerDeclaration:
         own_explorers: strategies that exist inside this learner and run with it only.
         own_reasons: own explorer -> what it is, for the refusal with another learner
             (``"is <learner>'s own exploration"`` where none is given).
+        refused_explorers: explorer -> why this learner cannot run it, for strategies
+            it would otherwise take (VIME's bonus with SB3's off-policy learners).
         refused_loop, refused_agent: setting -> why this learner cannot express it;
             refused where a config file or a flag gives it, not applied otherwise.
         plain_loop_only: it runs its own plain loop (no Algorithm 1).
@@ -59,6 +61,7 @@ class LearnerDeclaration:
     explorers_reason: str = ""
     own_explorers: tuple[str, ...] = ()
     own_reasons: Mapping[str, str] = field(default_factory=dict)
+    refused_explorers: Mapping[str, str] = field(default_factory=dict)
     refused_loop: Mapping[str, str] = field(default_factory=dict)
     refused_agent: Mapping[str, str] = field(default_factory=dict)
     plain_loop_only: bool = False

@@ -30,12 +30,15 @@ def count_updates(run: RunState, updates: int, *, actor: bool, every: int, steps
             run.first_actor_update = steps
 
 
-def accounting(run: RunState, invalid_actions: int, explorer: Any = None) -> dict[str, Any]:
+def accounting(
+    run: RunState, invalid_actions: int, explorer: Any = None, bonus: Any = None
+) -> dict[str, Any]:
     """The accounting columns' values so far; ``invalid_actions`` is the env runner's
     count of episodes ended at an invalid action; ``explorer``, the plain loop's strategy
     where it hands over between a chain and the policy (one with ``chain_steps`` and
     ``exits``, the 2021 form), gives its chain's steps and exits (None otherwise, and for
-    a strategy restored from a checkpoint that predates the count)."""
+    a strategy restored from a checkpoint that predates the count); ``bonus``, the plain
+    loop's reward bonus (VIME's, with its ``model_updates``), gives its model's updates."""
     chain_steps = getattr(explorer, "chain_steps", None)
     return {
         "actor_updates": run.actor_updates,
@@ -43,7 +46,8 @@ def accounting(run: RunState, invalid_actions: int, explorer: Any = None) -> dic
         "first_actor_update": run.first_actor_update,
         **{f"steps_{p}": run.phase_steps.get(p, 0) for p in PHASES},
         "invalid_actions": invalid_actions,
-        "model_updates": 0,  # polyrl's loops train no dynamics model
+        # Adam steps of the bonus's dynamics model (VIME's BNN); 0 without one.
+        "model_updates": 0 if bonus is None else bonus.model_updates,
         "steps_chain": chain_steps,
         "chain_exits": None if chain_steps is None else int(np.sum(explorer.exits)),
     }

@@ -67,6 +67,8 @@ def pack_buffer(buffer: replay.ReplayState) -> dict[str, Any]:
     count, cursor = int(host.count), int(host.cursor)
     filled = _stored_rows(count, cursor, host.capacity)
     arrays = {name: np.asarray(getattr(host, name))[:filled] for name in _BUFFER_ARRAYS}
+    if host.bonus is not None:  # a bonus column (VIME's) only where the buffer has one
+        arrays[_BONUS] = np.asarray(host.bonus)[:filled]
     return {"capacity": host.capacity, "count": count, "cursor": cursor, "arrays": arrays}
 
 
@@ -81,7 +83,9 @@ def unpack_buffer(packed: dict[str, Any]) -> replay.ReplayState:
     arrays = packed["arrays"]
     capacity = int(packed["capacity"])
     full = {}
-    for name in _BUFFER_ARRAYS:
+    for name in (*_BUFFER_ARRAYS, _BONUS):
+        if name not in arrays:  # the bonus column of a buffer without one
+            continue
         stored = np.asarray(arrays[name])
         store = np.zeros((capacity, *stored.shape[1:]), stored.dtype)
         store[: stored.shape[0]] = stored
@@ -96,6 +100,7 @@ def unpack_buffer(packed: dict[str, Any]) -> replay.ReplayState:
 
 
 _BUFFER_ARRAYS = ("obs", "action", "reward", "next_obs", "terminated")
+_BONUS = "bonus"  # the optional reward-bonus column (``polyrl.replay.ReplayState.bonus``)
 _PACKED_KEYS = {"capacity", "count", "cursor", "arrays"}  # a buffer as pack_buffer gives it
 
 

@@ -5,7 +5,8 @@ A run whose buffers or networks do not fit would fail deep inside JAX
 checkpoint; ``require_memory`` refuses it first, with the estimate. What it counts:
 
 - replay buffers, allocated at full capacity: capacity × (2 obs_dim + action_dim + 2) ×
-  4 bytes (float32 obs, next_obs, action, reward, terminated; ``polyrl.replay``), B^d and,
+  4 bytes (float32 obs, next_obs, action, reward, terminated; ``polyrl.replay``; one more
+  float32 with VIME's bonus column), B^d and,
   for Algorithm 1, B^e;
 - the learner's state: parameters, Adam moments and target networks, sized from the
   learner's own ``init`` by ``jax.eval_shape`` (which allocates nothing);
@@ -51,7 +52,9 @@ class MemoryEstimate:
 def estimate(config: TrainConfig, spec: AgentSpec) -> MemoryEstimate:
     """What a run of ``config`` on a task of ``spec`` needs."""
     loop = config.loop
-    row = (2 * spec.obs_dim + spec.action_dim + 2) * _FLOAT32
+    # VIME's bonus is a column of the plain loop's buffer (polyrl.replay.ReplayState.bonus).
+    bonus = 1 if loop.explorer == "vime" else 0
+    row = (2 * spec.obs_dim + spec.action_dim + 2 + bonus) * _FLOAT32
     explore_steps, policy_steps = phase_steps(loop)
     buffers = loop.buffer_size * row
     filled = min(loop.buffer_size, policy_steps) * row

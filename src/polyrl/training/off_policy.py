@@ -19,11 +19,16 @@ where it first acts. Learning follows ``learning_starts`` alone, so updates may 
 during the random steps where ``learning_starts`` is the smaller (the TD3 reference
 updates only after them: set ``learning_starts`` = ``random_steps`` for that). The rows
 of those steps have phase ``random``.
+
+With ``--explorer vime`` (``polyrl.training.vime_bonus``) the loop acts with VIME's inner
+strategy (``VimeParams.noise``), built as that strategy alone would be, on the same
+stream; each block gets its bonus as it enters the buffer, which keeps it in a column of
+its own, and the BNN trains on the buffer on its own schedule.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
@@ -33,9 +38,10 @@ from polyrl.explore import Explorer, make_params
 from polyrl.settings import TrainConfig
 from polyrl.training.behaviour import Policy
 from polyrl.training.rollout import TransitionBlock, make_strategy
-from polyrl.training.run_state import CountedBuffer
+from polyrl.training.run_state import OPTIONAL_PART, CountedBuffer
 from polyrl.training.seeding import Streams
 from polyrl.training.session import TrainingSession
+from polyrl.training.vime_bonus import VimeReward
 
 
 @dataclass
@@ -48,12 +54,16 @@ class OffPolicyState:
         block: the block being filled, kept across episodes and checkpoints, so that
             blocks are always ``train_every`` long but for the last.
         random_actions: the uniform actions of the first ``random_steps`` steps.
+        bonus: VIME's reward bonus, whose column the buffer has (``--explorer vime``;
+            ``explorer`` is then VIME's inner strategy); None otherwise, and then not in
+            the checkpoint.
     """
 
     explorer: Explorer
     replay: CountedBuffer
     block: TransitionBlock
     random_actions: Explorer
+    bonus: VimeReward | None = field(default=None, metadata=OPTIONAL_PART)
     cycle: ClassVar[int] = 0  # the plain loop has no cycles
     exploration_parts: ClassVar[int] = 0  # and records no exploration
 
@@ -62,16 +72,25 @@ class OffPolicyState:
 
 
 def init(config: TrainConfig, spec: AgentSpec, streams: Streams) -> OffPolicyState:
-    """A fresh state: the strategy seeded from the ``explorer`` stream, an empty buffer."""
+    """A fresh state: the strategy seeded from the ``explorer`` stream, an empty buffer;
+    with VIME, its inner strategy on that stream and its model on the ``vime`` stream."""
     loop = config.loop
-    explorer = make_strategy(loop.explorer, config.explorer, spec, streams.generator("explorer"))
+    name, params, bonus = loop.explorer, config.explorer, None
+    if name == "vime":
+        bonus = VimeReward(params, spec.obs_dim, spec.action_dim, streams.jax_key("vime"))
+        name = params.inner_strategy(loop.agent)
+        params = make_params(name, **params.inner_values(loop.agent))
+    explorer = make_strategy(name, params, spec, streams.generator("explorer"))
     return OffPolicyState(
         explorer=explorer,
-        replay=CountedBuffer.empty(loop.buffer_size, spec.obs_dim, spec.action_dim),
+        replay=CountedBuffer.empty(
+            loop.buffer_size, spec.obs_dim, spec.action_dim, bonus=bonus is not None
+        ),
         block=TransitionBlock(loop.train_every, spec.obs_dim, spec.action_dim),
         random_actions=make_strategy(
             "uniform", make_params("uniform"), spec, streams.generator("random_actions")
         ),
+        bonus=bonus,
     )
 
 

@@ -27,8 +27,11 @@ class CountedBuffer:
     count: int = 0
 
     @classmethod
-    def empty(cls, capacity: int, obs_dim: int, action_dim: int) -> CountedBuffer:
-        return cls(replay.init(capacity, obs_dim, action_dim))
+    def empty(
+        cls, capacity: int, obs_dim: int, action_dim: int, *, bonus: bool = False
+    ) -> CountedBuffer:
+        """An empty buffer, with a reward-bonus column where ``bonus`` (VIME's)."""
+        return cls(replay.init(capacity, obs_dim, action_dim, bonus=bonus))
 
 
 @dataclass
@@ -84,9 +87,19 @@ class LoopState(Protocol):
         where there is none."""
 
 
+# A loop state's field with this metadata is left out of the checkpoint while it is None
+# (its dataclass default): a part only some runs have (VIME's bonus) leaves the
+# checkpoints of the others as they were, and theirs restore with the default.
+OPTIONAL_PART = {"checkpoint": "omit while None"}
+
+
 def checkpoint_contents(run: RunState, loop_state: LoopState) -> dict[str, Any]:
     """The run's and the loop's state as a checkpoint stores them: buffers packed."""
-    loop = {f.name: _packed(getattr(loop_state, f.name)) for f in dataclasses.fields(loop_state)}
+    loop = {
+        f.name: _packed(getattr(loop_state, f.name))
+        for f in dataclasses.fields(loop_state)
+        if not (f.metadata == OPTIONAL_PART and getattr(loop_state, f.name) is None)
+    }
     return {"run": dict(vars(run)), "loop": loop}
 
 

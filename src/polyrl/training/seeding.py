@@ -20,6 +20,7 @@ STREAMS = (
     "policy_noise",  # the Gaussian noise of Algorithm 1's policy phase
     "policy",  # the learner's own behaviour samples (SAC's actions)
     "random_actions",  # the uniform random actions of the loop's first random_steps
+    "vime",  # VIME's BNN (its initial weights, its training, its IG) in the plain loop
 )
 
 

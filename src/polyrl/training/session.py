@@ -160,7 +160,10 @@ class TrainingSession:
         if n == 0:
             return
         count = min(buffer.count + n, buffer.data.capacity)
-        buffer.data = replay.add(buffer.data, batch)
+        # A buffer with a bonus column (VIME's) takes the block's bonus with it.
+        reward_bonus = self._reward_bonus if buffer.data.bonus is not None else None
+        bonus = None if reward_bonus is None else reward_bonus.block_bonus(batch, self.runner.steps)
+        buffer.data = replay.add(buffer.data, batch, bonus)
         if count > self.loop.learning_starts:
             updates = n * self.loop.updates_per_step
             self.run.learner, self.run.last_metrics = train(self.run.learner, buffer.data, updates)
@@ -170,6 +173,8 @@ class TrainingSession:
                 self.run, updates, actor=actor, every=self._actor_every, steps=self.runner.steps
             )
         buffer.count = count
+        if reward_bonus is not None:  # the dynamics model learns from the buffer, block in
+            reward_bonus.train_on(buffer, self.runner.steps)
 
     def learn_later(self, buffer: CountedBuffer, block: TransitionBlock, train: TrainFn) -> None:
         """``store_and_learn`` at the next ``flush``: after the next step's action has been
@@ -243,10 +248,15 @@ class TrainingSession:
         )
         self._tell(RunEvent("checkpoint", run.env_step, None, run.last_eval))
 
+    @property
+    def _reward_bonus(self) -> Any:
+        """The loop's reward bonus (the plain loop's ``VimeReward``), None without one."""
+        return getattr(self.loop_state, "bonus", None)
+
     def accounting(self) -> dict[str, int | None]:
         """Updates and env steps per phase so far (``polyrl.training.accounting``)."""
         explorer = getattr(self.loop_state, "explorer", None)  # the plain loop's strategy
-        return accounting(self.run, self.runner.invalid_actions, explorer)
+        return accounting(self.run, self.runner.invalid_actions, explorer, self._reward_bonus)
 
     def close(self) -> None:
         self._bar.close()
@@ -320,6 +330,7 @@ class TrainingSession:
                 "actor_loss": metrics.get("actor_loss"),
                 "sps": self.sps,
                 "wall_time": self.wall_time(),
+                **({} if self._reward_bonus is None else self._reward_bonus.take_metrics()),
                 **self.accounting(),
             }
         )
