@@ -80,3 +80,27 @@ def test_block_larger_than_capacity_is_refused():
 def test_bad_capacity_is_refused_with_its_name(capacity):
     with pytest.raises(ValueError, match=r"capacity must be an integer >= 1"):
         replay.init(capacity, 2, 1)
+
+
+def test_a_bonus_column_is_kept_apart_and_sampled_into_the_reward():
+    state = replay.init(5, 2, 1, bonus=True)
+    state = replay.add(state, _block([1, 2, 3]), np.array([0.5, 0.25, 0.0], np.float32))
+    state = replay.add(state, _block([4, 5, 6]), np.array([1.0, 2.0, 4.0], np.float32))
+    # The extrinsic reward and the bonus wrap round together, each in its own column.
+    np.testing.assert_array_equal(state.reward, [6, 2, 3, 4, 5])
+    np.testing.assert_array_equal(state.bonus, [4.0, 0.25, 0.0, 1.0, 2.0])
+    batch = replay.sample(state, jax.random.key(0), 500)
+    # obs[:, 0] is the extrinsic reward of the row: the sampled reward is it plus its bonus.
+    bonus_of = {6.0: 4.0, 2.0: 0.25, 3.0: 0.0, 4.0: 1.0, 5.0: 2.0}
+    expected = [r + bonus_of[r] for r in np.asarray(batch.obs[:, 0]).tolist()]
+    np.testing.assert_array_equal(batch.reward, np.asarray(expected, np.float32))
+
+
+def test_a_bonus_goes_with_a_block_exactly_where_the_buffer_has_its_column():
+    with pytest.raises(ValueError, match="has a bonus column"):
+        replay.add(replay.init(5, 2, 1, bonus=True), _block([1, 2]))
+    with pytest.raises(ValueError, match="has no bonus column"):
+        replay.add(replay.init(5, 2, 1), _block([1, 2]), np.zeros(2, np.float32))
+    # A buffer without the column is the buffer of before: no leaf more.
+    assert len(jax.tree.leaves(replay.init(5, 2, 1))) == 7
+    assert len(jax.tree.leaves(replay.init(5, 2, 1, bonus=True))) == 8

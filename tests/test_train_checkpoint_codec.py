@@ -55,8 +55,8 @@ def _act(explorer, n):
 # --- round trips of real states -----------------------------------------------------------
 
 
-# gsde lives inside SB3's SAC policy, vime in TRPO's rewards: no strategies polyrl drives
-# or saves.
+# gsde lives inside SB3's SAC policy, vime in a learner's rewards (the plain loop saves its
+# inner strategy, one of these): no strategies polyrl drives or saves.
 @pytest.mark.parametrize("name", [e for e in explorer_names() if e not in ("gsde", "vime")])
 def test_every_strategy_continues_bitwise_after_a_round_trip(name):
     explorer = _explorer(name, seed=0)

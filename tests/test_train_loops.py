@@ -58,11 +58,9 @@ def _short_run(tiny_run, tmp_path, agent: str, explorer: str) -> list[dict[str, 
     return RunDirectory(tiny_run(out, agent=agent, explorer=explorer, **SHORT).path).read_metrics()
 
 
-# gsde runs only inside SB3's SAC (tests/test_gsde.py), vime with SB3's TRPO only
-# (tests/test_trpo_vime.py).
-@pytest.mark.parametrize(
-    "explorer", [e for e in explorer_names() if e not in ("polyrl", "gsde", "vime")]
-)
+# gsde runs only inside SB3's SAC (tests/test_gsde.py); vime acts with its inner strategy
+# here, its bonus and BNN in tests/test_vime_off_policy.py.
+@pytest.mark.parametrize("explorer", [e for e in explorer_names() if e not in ("polyrl", "gsde")])
 def test_every_registered_strategy_trains_through_the_plain_loop(
     tmp_path, tiny_run, explorer
 ) -> None:

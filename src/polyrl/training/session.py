@@ -154,7 +154,12 @@ class TrainingSession:
         """Add ``block`` to ``buffer``; once it holds more than ``learning_starts``
         transitions, follow with len(block) * ``updates_per_step`` updates ``train`` (a
         learner's ``train_in_place`` or ``train_critic_in_place``) drawn from it. Both
-        calls are dispatched without waiting for the device."""
+        calls are dispatched without waiting for the device.
+
+        A buffer with a bonus column (the plain loop's with VIME) takes the block's bonus
+        from the loop's ``bonus`` first, computed before the block is in it, and the
+        bonus's model trains on the buffer after (``polyrl.training.vime_bonus``); those
+        calls wait for the device, so that their cost is measured whole."""
         batch = block.take()
         n = int(batch.reward.shape[0])
         if n == 0:
