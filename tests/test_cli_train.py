@@ -160,9 +160,10 @@ def test_help_lists_every_setting_with_its_default(capsys) -> None:
     assert "--wrapper-kwargs KEY=VALUE" in text
     for strategy in explorer_names():
         for name, default in explorer_params(strategy).items():
-            # A table of settings is set in the config file, and the help says so.
-            shown = f"{strategy}'s {name}" if isinstance(default, dict) else name
-            assert shown.replace("_", "-") in text, (strategy, name)
+            # A table of settings is set in the config file, and the help says so, naming
+            # it as the file does (vime's noise_params); a flag has dashes.
+            shown = f"{strategy}'s {name}" if isinstance(default, dict) else name.replace("_", "-")
+            assert shown in text, (strategy, name)
     assert (
         "--exploration-steps N E: exploration-phase steps per cycle [fast: 2000, paper: "
         "20000, polyrl: 20000]" in text
