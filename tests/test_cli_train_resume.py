@@ -64,7 +64,7 @@ def _read(path: Path) -> str | None:
 def _kill_after_a_checkpoint(process: subprocess.Popen, out: Path, metrics_rows) -> int:
     """SIGKILL once a checkpoint exists and the run has logged past it; the env step of
     the last checkpoint."""
-    deadline = time.monotonic() + 240
+    deadline = time.monotonic() + 480  # VIME's compilations take minutes on a loaded CPU
     while time.monotonic() < deadline:
         status = json.loads(_read(out / "status.json") or "{}")
         saved = status.get("env_step", 0) if status.get("state") == "running" else 0

@@ -26,6 +26,7 @@ from polyrl.settings import PRESETS
 from polyrl.settings.resolve import resolve_config
 from polyrl.training import off_policy
 from polyrl.training.environment import agent_spec
+from polyrl.training.idle import idle_reasons
 from polyrl.training.jax_run import restore_run
 from polyrl.training.run_dir import TIMING_COLUMNS, RunDirectory
 from polyrl.training.seeding import Streams
@@ -41,6 +42,8 @@ COMMON = {
     "eval_episodes": 1, "eval_max_steps": 50, "log_every": 100, "checkpoint_every": 200,
     "progress": False,
 }  # fmt: skip
+LOOP = {"agent": "ddpg", "explorer": "vime", "env": "Pendulum-v1", "steps": STEPS,
+        "learning_starts": 100}  # fmt: skip
 BONUS_COLUMNS = ("bonus_mean", "bonus_normalizer", "model_loss", "bonus_seconds")
 ETA = 0.5
 
@@ -151,6 +154,26 @@ def test_td3_and_sac_train_on_the_bonus(tmp_path, agent):
     bonus = np.asarray(restored.loop.replay.data.bonus[:300])
     assert np.all(bonus[:200] == 0) and np.all(bonus[200:] >= 0) and np.mean(bonus[200:] > 0) > 0.9
     assert restored.config.loop.agent == agent
+
+
+@pytest.mark.parametrize(
+    ("values", "warning"),
+    [
+        ({"model_every": 700}, "VIME's BNN first trains at env step 700 (max of model_every and "
+         "min_pool_size) >= the run's 600 env steps: no transition gets a bonus"),
+        ({"min_pool_size": 900, "pool_size": 1000}, "VIME's min_pool_size (900) > buffer_size "
+         "(800): the replay buffer never holds enough"),
+    ],
+)  # fmt: skip
+def test_a_run_that_never_gets_a_bonus_is_warned_about(values, warning):
+    given = {
+        "loop": {**LOOP, "buffer_size": 800, "learning_starts": 100},
+        "explorer": {**TINY, **values},
+    }
+    config = resolve_config(PRESETS["fast"], {}, given)
+    assert any(r.startswith(warning) for r in idle_reasons(config.loop, config.explorer))
+    fine = resolve_config(PRESETS["fast"], {}, {"loop": LOOP, "explorer": TINY})
+    assert idle_reasons(fine.loop, fine.explorer) == []
 
 
 def _fresh_loop(agent: str, explorer: dict) -> off_policy.OffPolicyState:

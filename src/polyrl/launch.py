@@ -94,7 +94,8 @@ def start_run(
         if run_dir.holds_run_files() and not force:
             raise ValueError(_occupied(run_dir))
         family = FAMILIES[config.family]
-        warn_if_idle(config.loop)  # any family: a run that never trains or never explores
+        # any family: a run that never trains, never explores or never gets VIME's bonus
+        warn_if_idle(config.loop, config.explorer)
         with signals_held(), tracked(track, run_dir.path, config.to_dict()):
             # from its first file on, a signal interrupts the run cleanly
             return family.start(config, run_dir, force=force, progress=progress, callback=callback)

@@ -16,6 +16,10 @@ and a plain loop's first ``random_steps`` act uniformly at random. So
 - what a run did is counted (``polyrl.training.accounting``): a completed run with no
   actor update, or no env step of its strategy, says so in status.json (``idle``), and
   a report sets it aside with that reason instead of ranking it.
+
+VIME's bonus in the plain loop starts only after its BNN first trains (every
+``model_every`` env steps once the buffer holds ``min_pool_size``): a run too short for
+that, or a buffer smaller than ``min_pool_size``, is warned about alike.
 """
 
 from __future__ import annotations
@@ -44,10 +48,11 @@ def phase_steps(loop: LoopConfig) -> tuple[int, int]:
     return explore, loop.steps - explore
 
 
-def idle_reasons(loop: LoopConfig) -> list[str]:
+def idle_reasons(loop: LoopConfig, explorer: Any = None) -> list[str]:
     """Why ``loop``'s run will end without its learner (its actor, in Algorithm 1)
-    training or its strategy acting, one line each; empty for a run that does both."""
-    reasons = []
+    training or its strategy acting, or, with ``explorer`` (the run's strategy params),
+    without VIME's bonus in the plain loop, one line each; empty for a run that does all."""
+    reasons = _vime_reasons(loop, explorer)
     refused = declaration(loop.agent).refused_loop  # TRPO has neither setting
     policy = phase_steps(loop)[1]
     if "learning_starts" not in refused and loop.learning_starts >= policy:
@@ -70,9 +75,32 @@ def idle_reasons(loop: LoopConfig) -> list[str]:
     return reasons
 
 
-def warn_if_idle(loop: LoopConfig) -> None:
-    """Warn (``IdleRunWarning``) of each of ``idle_reasons(loop)``."""
-    for reason in idle_reasons(loop):
+def _vime_reasons(loop: LoopConfig, explorer: Any) -> list[str]:
+    """The plain loop's VIME bonus starts with the block after the BNN's first training,
+    at env step model_every once the buffer holds min_pool_size (polyrl.training.vime_bonus)."""
+    if loop.explorer != "vime" or loop.algorithm != "off-policy" or explorer is None:
+        return []
+    if declaration(loop.agent).family != "jax":  # TRPO trains its BNN after each rollout
+        return []
+    if explorer.min_pool_size > loop.buffer_size:
+        return [
+            f"VIME's min_pool_size ({explorer.min_pool_size}) > buffer_size "
+            f"({loop.buffer_size}): the replay buffer never holds enough, the BNN never "
+            "trains and no transition gets a bonus; lower --min-pool-size"
+        ]
+    first = max(explorer.model_every, explorer.min_pool_size)
+    if first >= loop.steps:
+        return [
+            f"VIME's BNN first trains at env step {first} (max of model_every and "
+            f"min_pool_size) >= the run's {loop.steps} env steps: no transition gets a "
+            "bonus; lower --model-every or --min-pool-size, or raise --steps"
+        ]
+    return []
+
+
+def warn_if_idle(loop: LoopConfig, explorer: Any = None) -> None:
+    """Warn (``IdleRunWarning``) of each of ``idle_reasons(loop, explorer)``."""
+    for reason in idle_reasons(loop, explorer):
         warnings.warn(reason, IdleRunWarning, stacklevel=3)
 
 
