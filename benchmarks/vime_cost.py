@@ -14,7 +14,9 @@ defaults (``polyrl.explore.vime.VimeParams``: one hidden layer of 32, minibatche
 
 It prints µs per transition or per update and each as a multiple of one env step. A run's
 cost per env step from VIME is the IG per transition plus the BNN's updates per env step
-(``updates_per_batch`` per batch of new transitions) times the cost of one.
+times the cost of one: with TRPO (``polyrl.integrations.sb3_vime``) ``updates_per_batch``
+per rollout; in polyrl's plain loop (``polyrl.training.vime_bonus``) the IG of each
+``train_every`` block and ``updates_per_batch`` every ``model_every`` env steps.
 """
 
 from __future__ import annotations
@@ -120,12 +122,18 @@ def main() -> None:
         "the normalizer, per batch",
         best_seconds(lambda: vime.normalize(queue, ig), 200, args.repeats),
     )
-    for n in BATCHES:
-        # Each batch of n new transitions: their IG, then one training call of the BNN.
-        line(
-            f"VIME per env step, batches of {n} (second-order IG + a training call per batch)",
-            second_order[n] + train_seconds / n,
-        )
+    # With TRPO: each rollout of 2,048 transitions, their IG, then one training call.
+    line(
+        "VIME per env step with TRPO (IG of each 2,048-step rollout, a training call after it)",
+        second_order[2048] + train_seconds / 2048,
+    )
+    # In the plain loop: each block of 50 (the fast preset's train_every), and a training
+    # call every model_every env steps.
+    line(
+        f"VIME per env step in the plain loop (IG of each 50-step block, a training call "
+        f"every {params.model_every:,} steps)",
+        second_order[50] + train_seconds / params.model_every,
+    )
 
 
 if __name__ == "__main__":
