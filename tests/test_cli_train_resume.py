@@ -85,7 +85,10 @@ def _logged_steps(run, tag: str) -> list[int]:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("loop", sorted(LOOPS))
+# The vime case is the plain loop acting with Gaussian noise (VIME's inner strategy) and
+# VIME's state beside it: it resumes the plain loop's learner, buffer, block and noise
+# after a SIGKILL as the plain case would, so the plain case is left to the SIGINT test.
+@pytest.mark.parametrize("loop", ["polyrl", "vime"])
 def test_killed_and_resumed_run_matches_an_uninterrupted_one(tmp_path, loop, metrics_rows) -> None:
     whole, killed = tmp_path / "whole", tmp_path / "killed"
     reference = _train(*COMMON, *LOOPS[loop], "--out", str(whole))

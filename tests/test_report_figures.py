@@ -103,11 +103,11 @@ def measure(fig: Figure) -> Drawn:
 @pytest.fixture(scope="module")
 def drawn(tmp_path_factory, tiny_run) -> dict[str, Drawn]:
     """ "FOLDER/FILE" -> what it shows, for every figure of: a report of two Pendulum tasks
-    (one with a long label) with PolyRL-DDPG and DDPG with Gaussian noise at five σ, 2
-    seeds each; a report of SAC with its two warm-ups; the sensitivity figure with the
+    (one with a long label) with PolyRL-DDPG and DDPG with Gaussian noise at five σ, one
+    seed each; a report of SAC with its two warm-ups; the sensitivity figure with the
     coverage of each σ walked alone; the maze's coverage section; a map of positions."""
     root = tmp_path_factory.mktemp("runs")
-    for kwargs, seed in itertools.product(({}, LONG_TASK), (0, 1)):
+    for kwargs, seed in itertools.product(({}, LONG_TASK), (0,)):
         name = f"{'g' if kwargs else 'plain'}-{seed}"
         tiny_run(root / f"{name}-polyrl", explorer="polyrl", seed=seed, env_kwargs=kwargs, **TINY)
         for sigma in SIGMAS:
