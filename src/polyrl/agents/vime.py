@@ -534,6 +534,18 @@ def jitted_vime(obs_dim: int, action_dim: int, params: VimeParams) -> Vime:
     return _SHARED[key]
 
 
+# The share of a training call's BNN updates whose mean minibatch loss is recorded as the
+# model's loss (the last tenth: one minibatch of 10 is too noisy alone).
+_LOSS_TAIL = 0.1
+
+
+def recorded_loss(losses: np.ndarray) -> float:
+    """The model's loss after a training call (nats): the mean of the last tenth of its
+    updates' minibatch losses ``losses`` (updates_per_batch,), at least the last one."""
+    tail = max(1, math.ceil(_LOSS_TAIL * losses.shape[0]))
+    return float(losses[-tail:].mean())
+
+
 def queue_mean(queue: NormalizerState) -> float:
     """The mean of the queued medians the last batch's IG was divided by (nats); NaN
     before the first batch (a host read of the queue)."""

@@ -37,7 +37,6 @@ same seed.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -54,13 +53,10 @@ from polyrl.agents.vime import (
     VimeState,
     jitted_vime,
     queue_mean,
+    recorded_loss,
 )
 
 __all__ = ["RolloutBonus", "VimeBonus", "jitted_vime"]
-
-# The share of a batch's BNN updates whose mean minibatch loss is recorded as the model's
-# loss after training (the last tenth: one minibatch of 10 is too noisy alone).
-_LOSS_TAIL = 0.1
 
 
 @dataclass(frozen=True)
@@ -195,8 +191,7 @@ class VimeBonus(BaseCallback):
                 raise FloatingPointError(
                     f"VIME's dynamics model diverged at env step {self.num_timesteps}"
                 )
-            tail = max(1, math.ceil(_LOSS_TAIL * losses.shape[0]))
-            loss = float(losses[-tail:].mean())
+            loss = recorded_loss(losses)
             self.trained = True
             self.model_updates += self.params.updates_per_batch
         self.batches += 1

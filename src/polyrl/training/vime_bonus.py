@@ -30,7 +30,6 @@ goes on exactly.
 
 from __future__ import annotations
 
-import math
 import time
 from typing import Any
 
@@ -38,13 +37,9 @@ import jax
 import numpy as np
 
 from polyrl.agents.base import Batch
-from polyrl.agents.vime import Pool, Vime, VimeParams, jitted_vime, queue_mean
+from polyrl.agents.vime import Pool, Vime, VimeParams, jitted_vime, queue_mean, recorded_loss
 from polyrl.training.divergence import DivergedError
 from polyrl.training.run_state import CountedBuffer
-
-# The share of a training's BNN updates whose mean minibatch loss is recorded as the
-# model's loss (the last tenth, as the TRPO form records: one minibatch is too noisy).
-_LOSS_TAIL = 0.1
 
 
 class VimeReward:
@@ -124,8 +119,7 @@ class VimeReward:
         losses = np.asarray(losses)
         if not np.isfinite(losses).all():
             raise DivergedError(env_step, "VIME's dynamics model")
-        tail = max(1, math.ceil(_LOSS_TAIL * losses.shape[0]))
-        self.model_loss = float(losses[-tail:].mean())
+        self.model_loss = recorded_loss(losses)
         self.trained = True
         self.model_updates += self.params.updates_per_batch
         every = self.params.model_every
