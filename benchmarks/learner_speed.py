@@ -63,7 +63,6 @@ import statistics
 import sys
 import tempfile
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -75,6 +74,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from _machine import describe
 from _peers import LIBRARIES, LIBRARY_LABELS, PACKAGES
+from _timing import best_seconds
 from polyrl import agents, atomic, replay
 from polyrl.agents.base import AgentSpec, Batch
 from polyrl.checks import unknown_name_message
@@ -252,19 +252,6 @@ def matmul_gflops(n: int = 1024, repeats: int = 20) -> float:
             out = matmul(a)
         out.block_until_ready()
         best = max(best, 2 * n**3 * repeats / (time.perf_counter() - t0) / 1e9)
-    return best
-
-
-def best_seconds(run: Callable[[], object], calls: int, rounds: int = 3) -> float:
-    """Seconds per call of ``run``, best of ``rounds`` rounds of ``calls`` calls each; the
-    last result of a round is waited for (``block_until_ready``)."""
-    best = float("inf")
-    for _ in range(rounds):
-        t0 = time.perf_counter()
-        for _ in range(calls):
-            out = run()
-        jax.block_until_ready(out)
-        best = min(best, (time.perf_counter() - t0) / calls)
     return best
 
 

@@ -34,6 +34,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _machine import describe
+from _timing import best_seconds
 from polyrl.agents.vime import Pool, make_vime
 from polyrl.explore.vime import VimeParams
 
@@ -41,21 +42,10 @@ POOL_ROWS = 10_000  # transitions in the pool the BNN trains on
 BATCHES = (50, 2048)
 
 
-def best_seconds(fn: Callable[[], object], calls: int, repeats: int) -> float:
-    """The best of ``repeats`` timings of ``calls`` calls of ``fn`` (each waited for), in
-    seconds per call."""
-    jax.block_until_ready(fn())  # compiled, and warm
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(calls):
-            jax.block_until_ready(fn())
-        best = min(best, (time.perf_counter() - t0) / calls)
-    return best
-
-
 def env_step_seconds(env_id: str, steps: int, repeats: int) -> tuple[float, int, int]:
-    """Seconds per ``env.step`` with uniform random actions; the state and action sizes."""
+    """Seconds per ``env.step`` with uniform random actions drawn beforehand (the env's own
+    cost: ``experiments.estimate.env_step_seconds`` samples each action in the timed loop,
+    which added 30-100% to HalfCheetah's step when measured); the state and action sizes."""
     env = gym.make(env_id)
     env.reset(seed=0)
     obs_dim = int(np.prod(env.observation_space.shape))
@@ -101,6 +91,11 @@ def main() -> None:
     print("| what | µs | per env step |")
     print("|---|---|---|")
 
+    def timed(fn: Callable[[], object], calls: int) -> float:
+        # Compiled and warm first; each call waited for, as the loops wait for theirs.
+        jax.block_until_ready(fn())
+        return best_seconds(fn, calls, args.repeats, wait_each=True)
+
     def line(what: str, seconds: float) -> None:
         print(f"| {what} | {seconds * 1e6:.1f} | {seconds / env_seconds:.3f}x |")
 
@@ -108,19 +103,17 @@ def main() -> None:
     for n in BATCHES:
         batch = (rows(n, obs_dim), rows(n, action_dim), rows(n, obs_dim))
         for form, fn in (("second-order", vime.second_order), ("exact", vime.exact)):
-            seconds = best_seconds(
-                lambda fn=fn, batch=batch: fn(state, *batch, key), 20, args.repeats
-            )
+            seconds = timed(lambda fn=fn, batch=batch: fn(state, *batch, key), 20)
             line(f"IG, {form}, per transition of a batch of {n}", seconds / n)
             if form == "second-order":
                 second_order[n] = seconds / n
-    train_seconds = best_seconds(lambda: vime.train(state, pool, POOL_ROWS, key), 5, args.repeats)
+    train_seconds = timed(lambda: vime.train(state, pool, POOL_ROWS, key), 5)
     line("one BNN update (of a 500-update call)", train_seconds / params.updates_per_batch)
     queue = vime.normalizer()
     ig = jnp.abs(rows(2048, 1)[:, 0])
     line(
         "the normalizer, per batch",
-        best_seconds(lambda: vime.normalize(queue, ig), 200, args.repeats),
+        timed(lambda: vime.normalize(queue, ig), 200),
     )
     # With TRPO: each rollout of 2,048 transitions, their IG, then one training call.
     line(
