@@ -12,12 +12,30 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import pytest
 
+# One JAX compilation cache for the whole session: its xdist workers and every polyrl
+# process a test starts (they inherit this environment) load a function that another test
+# compiled at the same shapes, instead of compiling it again. Most tests train tiny runs of
+# the same few shapes, so this takes about a third off a subprocess test (the SIGKILL
+# resume test of VIME: 63 s cold, 52 s with the cache filling, 34 s warm). A cached function
+# is the compiled one, so no result changes. Every compile is cached, however short, and
+# the size bound turns on the cache's file lock, which the workers need because they read
+# and write the folder at once. A cache the caller chose is kept.
+if "JAX_COMPILATION_CACHE_DIR" not in os.environ:
+    os.environ["JAX_COMPILATION_CACHE_DIR"] = str(
+        Path(tempfile.gettempdir()) / "polyrl-tests-jax-cache"
+    )
+    os.environ["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = "0"
+    os.environ["JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES"] = "0"
+    os.environ["JAX_COMPILATION_CACHE_MAX_SIZE"] = str(4 * 2**30)
+
+# polyrl imports JAX, which reads that environment at import.
 import polyrl
 from polyrl.api import Run
 from polyrl.training import TIMING_COLUMNS, RunDirectory
