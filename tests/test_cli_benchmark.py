@@ -41,8 +41,11 @@ def test_unknown_suite_or_budget_is_refused_in_one_line_and_writes_nothing(tmp_p
     out = tmp_path / "study"
     assert main(["benchmark", "sprase", "--dry-run", "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert "unknown suite 'sprase'; did you mean 'sparse'?" in err
-    assert "dense, navigation, seed, sensitivity-navigation, sensitivity-sparse, sparse" in err
+    assert "unknown suite 'sprase'; did you mean 'sparse' or 'tuning-sparse'?" in err
+    assert (
+        "dense, navigation, seed, sensitivity-navigation, sensitivity-sparse, sparse, "
+        "tuning-sparse" in err
+    )
     assert err.count("\n") == 1
     assert main(["benchmark", "dense", "--budget", "huge", "--out", str(out)]) == 2
     assert "unknown budget 'huge'" in capsys.readouterr().err

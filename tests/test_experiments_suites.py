@@ -68,7 +68,8 @@ def test_each_suite_runs_every_strategy_with_ddpg_and_sac_with_either_warm_up(na
 
 def test_budgets_size_every_run_alike_and_paper_keeps_the_paper_numbers():
     assert suite_names() == [
-        "dense", "navigation", "seed", "sensitivity-navigation", "sensitivity-sparse", "sparse"
+        "dense", "navigation", "seed", "sensitivity-navigation", "sensitivity-sparse", "sparse",
+        "tuning-sparse",
     ]  # fmt: skip
     assert all(budget_names(n) == ["small", "paper"] for n in ("dense", "navigation", "sparse"))
     small, paper = load_suite("sparse", "small"), load_suite("sparse", "paper")
@@ -214,6 +215,39 @@ def test_the_sensitivity_studies_try_five_values_per_strategy_on_two_disjoint_se
     assert max(persistence) / min(persistence) == pytest.approx(100)
     # The report measures each strategy alone at each value.
     assert suite.coverage_steps == 20_000 and suite.coverage_seeds == 3
+
+
+# Each method of the tuning study: its scale setting (the one every strategy spans by 16).
+TUNED_SCALE = {**SCALE, "vime": "eta"}
+
+
+def test_the_tuning_study_gives_every_method_nine_configurations_spanning_16_on_three_seeds():
+    suite = load_suite("tuning-sparse")
+    # The tuning task is one task, reported apart; its seeds are disjoint from the suites'.
+    assert suite.envs == ["polyrl/SparseHopper-v0"]
+    reported = {
+        r.config.loop.seed for n in ("dense", "sparse", "navigation") for r in load_suite(n).runs
+    }
+    tuning = {r.config.loop.seed for r in suite.runs}
+    assert tuning == {100, 101, 102} and not tuning & reported
+    configs: dict[tuple[str, str], Counter] = {}
+    for r in suite.runs:
+        explorer = r.config.loop.explorer
+        method = (explorer, r.config.loop.agent)
+        key = (getattr(r.config.explorer, TUNED_SCALE[explorer]),)
+        if explorer == "polyrl":  # the chain's own two axes: its persistence and its step
+            key += (r.config.explorer.persistence_length / r.config.explorer.step_size,)
+        configs.setdefault(method, Counter())[key] += 1
+    assert set(configs) == {
+        *((s, "ddpg") for s in SCALE), ("vime", "ddpg"), ("vime", "sb3-trpo")
+    }  # fmt: skip
+    for method, counts in configs.items():
+        assert len(counts) == 9 and set(counts.values()) == {3}, method  # 9 configs x 3 seeds
+        scales = [key[0] for key in counts]
+        assert max(scales) / min(scales) == pytest.approx(16, rel=0.01), method
+    # The first form's persistence Lp / b0 (5, 20, 80 steps) moves apart from its step b0.
+    grid = {(round(p), b) for b, p in configs[("polyrl", "ddpg")]}
+    assert grid == {(p, b) for p in (5, 20, 80) for b in (0.004, 0.016, 0.064)}
 
 
 SEED_TASKS = TASKS["dense"] | {"polyrl/SwimmerGather-v0"}

@@ -43,6 +43,29 @@ def test_grid_expands_axes_and_skips_parameters_a_strategy_lacks(tmp_path, sweep
     assert lp["Pendulum-v1__polyrl__persistence_length=0.04__seed=2"] == 0.04
 
 
+def test_a_joint_axis_sets_its_settings_together_and_names_runs_as_single_axes_would(
+    sweep_file,
+):
+    joint = '"explorer.persistence_length, explorer.step_size" = [[0.02, 0.004], [0.32, 0.016]]\n'
+    f = sweep_file('env = ["Pendulum-v1"]\nexplorer = ["polyrl", "gaussian"]\n' + joint)
+    runs = {r.name: r for r in expand(load_sweep(f))}
+    # Two pairs, not the four of a product; gaussian takes neither setting: one run.
+    assert sorted(runs) == [
+        "Pendulum-v1__gaussian",
+        "Pendulum-v1__polyrl__persistence_length=0.02__step_size=0.004",
+        "Pendulum-v1__polyrl__persistence_length=0.32__step_size=0.016",
+    ]
+    chain = runs["Pendulum-v1__polyrl__persistence_length=0.32__step_size=0.016"].config.explorer
+    assert (chain.persistence_length, chain.step_size) == (0.32, 0.016)
+    # The same pair as two one-value axes: the same name and config.
+    single = sweep_file(
+        'env = ["Pendulum-v1"]\nexplorer = ["polyrl"]\n'
+        '"explorer.persistence_length" = [0.32]\n"explorer.step_size" = [0.016]\n'
+    )
+    (alone,) = expand(load_sweep(single))
+    assert alone.name in runs and alone.config == runs[alone.name].config
+
+
 def test_dry_run_lists_runs_and_writes_nothing(tmp_path, capsys, sweep_file):
     f = sweep_file('env = ["Pendulum-v1"]\nexplorer = ["gaussian", "none"]\nseed = [0, 1]\n')
     out = tmp_path / "sw"
@@ -210,6 +233,17 @@ BAD_SWEEPS = [
     ("seed = { start = 0, stop = true }\n", "axis 'seed' needs integers, got stop = True"),
     ("seed = { start = 5, stop = 5 }\n", r"axis 'seed' is empty: stop = 5 must be > start = 5"),
     ("seed = { start = 5, stop = 2 }\n", r"axis 'seed' is empty: stop = 2 must be > start = 5"),
+    # A joint axis: each value one value per setting, no setting twice, known names.
+    (
+        '"explorer.sigma, explorer.theta" = [[0.1, 0.15], [0.2]]\n',
+        r"joint axis 'explorer.sigma, explorer.theta' sets 2 settings, so each of its values "
+        r"is a list of 2 values, got \[0.2\]",
+    ),
+    ('"explorer.sigma, explorer.sigma" = [[0.1, 0.2]]\n', "names a setting twice"),
+    (
+        '"explorer.sigma, explorer.thetta" = [[0.1, 0.15]]\n',
+        r"unknown grid axis 'explorer.thetta'.*explorer.theta",
+    ),
 ]
 
 

@@ -16,7 +16,7 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
-from polyrl.experiments.sweep_file import SweepSpec
+from polyrl.experiments.sweep_file import SweepSpec, joint_names
 from polyrl.settings import TrainConfig, get_preset, resolve_sweep_point
 
 # The axes that name a run first, in this order; the others follow alphabetically.
@@ -51,7 +51,7 @@ def expand(spec: SweepSpec) -> list[RunPoint]:
         )
     runs: dict[str, RunPoint] = {}
     for values in itertools.product(*(spec.axes[n] for n in names)):
-        point = dict(zip(names, values, strict=True))
+        point = _point(names, values)
         try:
             config, unused = resolve_sweep_point(get_preset(spec.preset), _values(spec, point))
         except ValueError as err:
@@ -61,6 +61,16 @@ def expand(spec: SweepSpec) -> list[RunPoint]:
         if name not in runs:
             runs[name] = RunPoint(name=name, point=applies, config=config)
     return list(runs.values())
+
+
+def _point(axes: list[str], values: tuple[Any, ...]) -> dict[str, Any]:
+    """Setting -> value for one combination of the axes' values; a joint axis gives each
+    of its settings its own entry, so that a point reads as if each were an axis."""
+    point: dict[str, Any] = {}
+    for axis, value in zip(axes, values, strict=True):
+        names = joint_names(axis)
+        point.update(zip(names, value, strict=True) if len(names) > 1 else {axis: value})
+    return point
 
 
 def _values(spec: SweepSpec, point: dict[str, Any]) -> dict[str, dict[str, Any]]:

@@ -22,6 +22,8 @@
     "agent.actor_lr" = [1e-3, 1e-4]
     "env_kwargs.threshold" = [0.5, 1.0]   # a keyword argument of the task
     eval_every = [5000]                   # any loop setting
+    "explorer.persistence_length, explorer.step_size" = [[0.08, 0.004], [0.32, 0.016]]
+                                          # a joint axis: settings that move together
 
     [track]                               # optional: every run in W&B (polyrl[track]),
     project = "polyrl"                    # grouped under the file's name unless given
@@ -30,7 +32,10 @@ An axis is a loop setting (``env``, ``explorer``, ``agent``, ``seed``, ``steps``
 dotted ``agent.FIELD`` / ``explorer.PARAM`` / ``env_kwargs.KEY``; the task's keyword
 arguments shared by every run sit in a ``[base.env_kwargs]`` table. Strategy parameters
 apply to the strategies that have them: a grid over explorer × persistence_length runs
-the Gaussian baseline once per seed, not once per persistence length.
+the Gaussian baseline once per seed, not once per persistence length. A joint axis names
+several settings, comma-separated, and lists their values together, one list per point:
+it spans what no product of single axes does, such as the chain's persistence Lp / b0 and
+its step b0 varied apart from each other.
 """
 
 from __future__ import annotations
@@ -73,8 +78,10 @@ def parse_sweep(data: dict[str, Any], path: Path, where: str) -> SweepSpec:
     if not isinstance(grid, dict) or not grid:
         raise ValueError(f"{where}: the [grid] table is missing or empty; give at least one axis")
     axes = {name: _axis_values(name, values, where) for name, values in grid.items()}
-    for name in axes:
-        check_axis_name(name, where)
+    for name, values in axes.items():
+        for part in joint_names(name):
+            check_axis_name(part, where)
+        _check_joint_values(name, values, where)
     track = data.get("track")
     if track is not None:
         Tracking.from_table(track, where)  # checked here, before anything runs
@@ -111,6 +118,26 @@ def check_axis_name(name: str, where: str) -> None:
         return  # any keyword the task takes; checked against the task's when expanded
     if name not in valid_axis_names():
         raise ValueError(f"{where}: " + unknown_name_message("grid axis", name, valid_axis_names()))
+
+
+def joint_names(axis: str) -> list[str]:
+    """The settings an axis sets: one, or several for a joint axis (``"a.x, a.y"``)."""
+    return [name.strip() for name in axis.split(",")]
+
+
+def _check_joint_values(axis: str, values: list[Any], where: str) -> None:
+    """A joint axis's values are lists with one value per setting it names."""
+    names = joint_names(axis)
+    if len(names) == 1:
+        return
+    if len(set(names)) != len(names):
+        raise ValueError(f"{where}: joint axis {axis!r} names a setting twice")
+    for value in values:
+        if not isinstance(value, list) or len(value) != len(names):
+            raise ValueError(
+                f"{where}: joint axis {axis!r} sets {len(names)} settings, so each of its "
+                f"values is a list of {len(names)} values, got {value!r}"
+            )
 
 
 def _axis_values(name: str, values: Any, where: str) -> list[Any]:
