@@ -241,6 +241,10 @@ BAD_SWEEPS = [
     ),
     ('"explorer.sigma, explorer.sigma" = [[0.1, 0.2]]\n', "names a setting twice"),
     (
+        '"explorer.sigma" = [0.1]\n"explorer.sigma, explorer.theta" = [[0.1, 0.15]]\n',
+        r"axes 'explorer.sigma' and 'explorer.sigma, explorer.theta' both set 'explorer.sigma'",
+    ),
+    (
         '"explorer.sigma, explorer.thetta" = [[0.1, 0.15]]\n',
         r"unknown grid axis 'explorer.thetta'.*explorer.theta",
     ),

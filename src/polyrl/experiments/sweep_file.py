@@ -78,10 +78,14 @@ def parse_sweep(data: dict[str, Any], path: Path, where: str) -> SweepSpec:
     if not isinstance(grid, dict) or not grid:
         raise ValueError(f"{where}: the [grid] table is missing or empty; give at least one axis")
     axes = {name: _axis_values(name, values, where) for name, values in grid.items()}
+    named: dict[str, str] = {}  # setting -> the axis that sets it
     for name, values in axes.items():
+        _check_joint_values(name, values, where)
         for part in joint_names(name):
             check_axis_name(part, where)
-        _check_joint_values(name, values, where)
+            if part in named:
+                raise ValueError(f"{where}: axes {named[part]!r} and {name!r} both set {part!r}")
+            named[part] = name
     track = data.get("track")
     if track is not None:
         Tracking.from_table(track, where)  # checked here, before anything runs
