@@ -173,6 +173,8 @@ def test_the_bonus_reaches_the_rewards_and_the_advantages(watched):
         np.testing.assert_allclose(rollout["rewards"][:, 0], expected, rtol=1e-4, atol=1e-5)
         assert np.abs(rollout["rewards"] - last.rewards).max() > 1e-3  # the bonus is there
         assert rollout["metrics"]["bonus_mean"] == pytest.approx(float(last.bonus.mean()))
+        # The env's reward of the same rollout, for the report's bonus share.
+        assert rollout["metrics"]["reward_mean"] == pytest.approx(float(last.rewards.mean()))
         # Returns and advantages are GAE's of the new rewards, not of the extrinsic ones.
         args = (
             rollout["values"], rollout["starts"], rollout["last_value"], rollout["last_done"],
@@ -218,7 +220,7 @@ def runs(tmp_path_factory):
     return root / "plain", root / "vime"
 
 
-BONUS_COLUMNS = ("bonus_mean", "bonus_normalizer", "model_loss", "bonus_seconds")
+BONUS_COLUMNS = ("bonus_mean", "bonus_normalizer", "model_loss", "bonus_seconds", "reward_mean")
 
 
 def test_eta_zero_through_polyrl_train_is_the_plain_run(runs):

@@ -44,7 +44,7 @@ COMMON = {
 }  # fmt: skip
 LOOP = {"agent": "ddpg", "explorer": "vime", "env": "Pendulum-v1", "steps": STEPS,
         "learning_starts": 100}  # fmt: skip
-BONUS_COLUMNS = ("bonus_mean", "bonus_normalizer", "model_loss", "bonus_seconds")
+BONUS_COLUMNS = ("bonus_mean", "bonus_normalizer", "model_loss", "bonus_seconds", "reward_mean")
 ETA = 0.5
 
 
@@ -83,6 +83,35 @@ def test_eta_zero_is_the_inner_strategys_run_bit_for_bit(runs):
     assert float(last["bonus_mean"]) == 0.0 and float(last["bonus_normalizer"]) > 0
 
 
+def test_the_report_gives_the_bonus_per_step_beside_the_accounting(runs, tmp_path):
+    import csv
+
+    out = tmp_path / "report"
+    assert main(["report", str(runs["bonus"]), str(runs["plain"]), "--out", str(out)]) == 0
+    table = {r["method"]: r for r in csv.DictReader((out / "Pendulum-v1_accounting.csv").open())}
+    rows = RunDirectory(runs["bonus"]).read_metrics()
+    bonus = np.mean([float(r["bonus_mean"]) for r in rows if r["bonus_mean"]])
+    (vime,) = (r for m, r in table.items() if m.startswith("vime"))
+    assert float(vime["bonus_mean"]) == pytest.approx(bonus)
+    # Pendulum's rewards are negative, so a share of their sum with the bonus says
+    # nothing: none is given (bonus_figures' docstring); the noise alone has no bonus.
+    assert vime["bonus_share"] == "" and table["gaussian + ddpg"]["bonus_mean"] == ""
+
+
+def test_the_bonus_share_is_of_the_reward_learned_from_weighing_every_row_alike():
+    from polyrl.reporting.run_records import bonus_figures
+
+    rows = [
+        {"bonus_mean": "", "reward_mean": ""},  # before the model trained: no bonus
+        {"bonus_mean": "0.1", "reward_mean": "0.0"},
+        {"bonus_mean": "0.3", "reward_mean": "0.6"},
+    ]
+    mean, share = bonus_figures(rows)
+    assert mean == pytest.approx(0.2) and share == pytest.approx(0.4 / 1.0)
+    assert bonus_figures([{"bonus_mean": "", "reward_mean": ""}]) == (None, None)
+    assert bonus_figures([{"bonus_mean": "0.5", "reward_mean": "-2"}])[1] is None
+
+
 def test_eta_above_zero_changes_what_the_learner_trains_on(runs):
     zero, bonus = _rows(runs["zero"]), _rows(runs["bonus"])
     # Identical until the first bonus enters the buffer (the blocks after step 200).
@@ -102,6 +131,8 @@ def test_the_bonus_columns_are_filled_and_finite(runs):
         assert all(row[c] == "" for c in BONUS_COLUMNS[:3])
     for row in rows[2:]:
         assert float(row["bonus_mean"]) > 0 and math.isfinite(float(row["bonus_mean"]))
+        # Pendulum's reward per step lies in [-(π² + 0.1·8² + 0.001·2²), 0] = [-16.27, 0].
+        assert -16.28 <= float(row["reward_mean"]) < 0
         assert float(row["bonus_normalizer"]) > 0 and math.isfinite(float(row["model_loss"]))
         assert 0 < float(row["bonus_seconds"]) < 60
     # Trained at steps 200, 400 and 600 (the last block is learned from before its row).

@@ -96,8 +96,9 @@ class VimeBonus(BaseCallback):
         obs_dim, action_dim: the env's flat observation and action sizes.
         key: the JAX PRNG key VIME draws from (its init, its IG, its training).
 
-    The latest rollout's figures, for metrics rows (``metrics``): ``bonus_mean`` (reward
-    units), ``bonus_normalizer`` (nats), ``model_loss`` (nats), ``bonus_seconds`` (seconds
+    The latest rollout's figures, for metrics rows (``metrics``): ``bonus_mean`` and
+    ``reward_mean`` (the env's mean reward of the same rollout, reward units),
+    ``bonus_normalizer`` (nats), ``model_loss`` (nats), ``bonus_seconds`` (seconds
     per env step, everything the bonus costs: keeping transitions, IG, training, the
     second GAE; the first training's jit compilation included), and ``model_updates``.
     """
@@ -123,7 +124,7 @@ class VimeBonus(BaseCallback):
         self.model_updates = 0
         self.last: RolloutBonus | None = None
         self._metrics: dict[str, float | None] = dict.fromkeys(
-            ("bonus_mean", "bonus_normalizer", "model_loss", "bonus_seconds")
+            ("bonus_mean", "reward_mean", "bonus_normalizer", "model_loss", "bonus_seconds")
         )
         self._steps: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         self._seconds = 0.0
@@ -198,6 +199,7 @@ class VimeBonus(BaseCallback):
         self._seconds += time.perf_counter() - start
         self._metrics = {
             "bonus_mean": float(bonus.mean()) if state is not None else None,
+            "reward_mean": float(rewards.mean()) if state is not None else None,
             "bonus_normalizer": normalizer,
             "model_loss": loss if loss is not None else self._metrics["model_loss"],
             "bonus_seconds": self._seconds / max(rewards.size, 1),

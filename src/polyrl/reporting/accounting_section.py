@@ -34,26 +34,38 @@ _SHOWN = (
     ("steps_chain", "steps the 2021 chain acted"),
     ("chain_exits", "exits from the 2021 chain to the policy"),
 )
+# (RunRecord attribute, heading): a reward bonus's figures over the whole run, beside the
+# accounting because they say what the learner learned from.
+_BONUS = (
+    ("bonus_mean", "mean bonus per step (VIME)"),
+    ("bonus_share", "bonus's share of the reward learned from"),
+)
 
 
 def accounting_table(
     doc: Document, slug: str, methods: dict[str, list[RunRecord]], out: Path
 ) -> None:
     """Add the accounting table of one task's ``methods`` to ``doc``, its CSV to ``out``."""
-    header = ["method", "seeds", "final return (mean)", *(h for _, h in _SHOWN)]
+    header = ["method", "seeds", "final return (mean)", *(h for _, h in _SHOWN + _BONUS)]
     rows, cells = [], []
     for label, runs in sorted(methods.items()):
         final = float(np.mean([r.final_return for r in runs]))
         values = [_mean([r.accounting.get(c) for r in runs]) for c, _ in _SHOWN]
-        rows.append([label, len(runs), final, *values])
-        cells.append([label, str(len(runs)), f"{final:.1f}", *(_cell(v) for v in values)])
-    columns = ["method", "seeds", "final_return", *(c for c, _ in _SHOWN)]
+        bonus = [_mean([getattr(r, a) for r in runs]) for a, _ in _BONUS]
+        rows.append([label, len(runs), final, *values, *bonus])
+        cells.append(
+            [label, str(len(runs)), f"{final:.1f}", *(_cell(v) for v in values),
+             *(_small(v) for v in bonus)]
+        )  # fmt: skip
+    columns = ["method", "seeds", "final_return", *(c for c, _ in _SHOWN + _BONUS)]
     write_csv(out / f"{slug}_accounting.csv", columns, rows)
     doc.paragraph(
         "Accounting: what each method did with its env steps, the mean over its seeds. "
         "Equal budgets of env steps need not be equal training: count the updates, and "
         "see when the first actor update came, before comparing the returns above "
-        "(\u2014: the run never made one, or its metrics predate these columns)."
+        "(\u2014: the run never made one, or its metrics predate these columns). A reward "
+        "bonus's share is of the reward its learner learned from: the bonus over the "
+        "bonus plus the env's reward, on the same transitions."
     )
     doc.table(header, cells, f"{slug}_accounting.csv")
 
@@ -63,6 +75,11 @@ def _mean(values: list[float | None]) -> float | None:
     if not values or any(v is None for v in values):
         return None
     return float(np.mean(values))
+
+
+def _small(value: float | None) -> str:
+    """A bonus's figure, which is often far below 1: three significant digits."""
+    return "\u2014" if value is None else f"{value:.3g}"
 
 
 def _cell(value: float | None) -> str:

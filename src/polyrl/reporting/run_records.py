@@ -56,6 +56,11 @@ class RunRecord:
     # What the accounting says the run never did (``polyrl.training.idle.idle_facts``):
     # such a run is shown, but ranks nothing against the others.
     idle: tuple[str, ...] = ()
+    # A reward bonus's (VIME's) mean per env step over the run and its share of the reward
+    # the learner learned from, bonus / (bonus + the env's reward) over the same
+    # transitions (``bonus_figures``); None for a run without one.
+    bonus_mean: float | None = None
+    bonus_share: float | None = None
     # The task as the report groups and names it: the env id, with its env kwargs and
     # wrappers where the run gives any (``reporting.task_labels``); the id where not given.
     task: str = ""
@@ -158,6 +163,7 @@ def _read_run(d: Path) -> tuple[RunRecord | None, str]:
     except (OSError, ValueError) as err:
         return None, f"exploration record unreadable ({err})"
     accounting = {c: _number(rows[-1].get(c)) for c in ACCOUNTING_COLUMNS}
+    bonus_mean, bonus_share = bonus_figures(rows)
     env, explorer, agent, seed = identity
     return RunRecord(
         path=d,
@@ -174,8 +180,29 @@ def _read_run(d: Path) -> tuple[RunRecord | None, str]:
         training_best=best,
         accounting=accounting,
         idle=tuple(idle_facts(accounting)),
+        bonus_mean=bonus_mean,
+        bonus_share=bonus_share,
         task=config_task(loop),
     ), ""
+
+
+def bonus_figures(rows: list[dict[str, str]]) -> tuple[float | None, float | None]:
+    """A reward bonus's mean per env step over ``rows`` (metrics.csv's) and its share of
+    the reward learned from: sum of bonus / sum of (bonus + env reward), both per-step
+    means summed over the rows that have them. Each row's means cover one block of equal
+    size (a logging interval, a rollout), so summing them weighs every step alike.
+    (None, None) where no row has a bonus; the share is None where that sum is not
+    positive (an env whose rewards are negative: the share of a total below zero says
+    nothing)."""
+    means = ((_number(row.get("bonus_mean")), _number(row.get("reward_mean"))) for row in rows)
+    pairs = [(b, r) for b, r in means if b is not None]
+    if not pairs:
+        return None, None
+    bonus = float(np.mean([b for b, _ in pairs]))
+    with_reward = [(b, r) for b, r in pairs if r is not None]
+    total = sum(b + r for b, r in with_reward)
+    share = sum(b for b, _ in with_reward) / total if with_reward and total > 0 else None
+    return bonus, share
 
 
 def _unfinished(d: Path, state: Any) -> str:

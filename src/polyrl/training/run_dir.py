@@ -97,6 +97,7 @@ METRICS_COLUMNS = (
     # A reward bonus's (VIME's, ``polyrl.integrations.sb3_vime``), its last rollout's; blank
     # where the run has none:
     "bonus_mean",  # mean η·(normalized IG) added to the rollout's rewards, reward units
+    "reward_mean",  # the env's mean reward per step of those same transitions, reward units
     "bonus_normalizer",  # the mean of the queued IG medians the IG was divided by, nats
     "model_loss",  # the dynamics model's minibatch loss (negative ELBO) after training, nats
     "bonus_seconds",  # seconds the bonus cost per env step (collection, IG, training)
@@ -126,8 +127,8 @@ TIMING_COLUMNS = ("sps", "wall_time", "bonus_seconds")
 # cell out (``result_cells``), so that one run trained before the column existed and
 # again after it is one result, as the digests and fingerprints of its rows say.
 ABSENT_VALUES = {
-    "bonus_mean": "", "bonus_normalizer": "", "model_loss": "", "model_updates": "0",
-    "steps_chain": "", "chain_exits": "",
+    "bonus_mean": "", "reward_mean": "", "bonus_normalizer": "", "model_loss": "",
+    "model_updates": "0", "steps_chain": "", "chain_exits": "",
 }  # fmt: skip
 
 

@@ -71,7 +71,8 @@ class VimeReward:
         self.model_loss: float | None = None
         # The row being gathered (``take_metrics``): bonuses, env steps and seconds since
         # the last row, and the normalizer of the last block with a bonus.
-        self.bonus_sum, self.bonus_count = 0.0, 0
+        # The env's rewards of the same transitions as the bonuses, for the bonus's share.
+        self.bonus_sum, self.reward_sum, self.bonus_count = 0.0, 0.0, 0
         self.steps, self.seconds = 0, 0.0
         self.normalizer: float | None = None
 
@@ -96,6 +97,7 @@ class VimeReward:
                 raise DivergedError(env_step, "VIME's information gain")
             bonus = (self.params.eta * normalized).astype(np.float32)
             self.bonus_sum += float(bonus.sum(dtype=np.float64))
+            self.reward_sum += float(np.asarray(batch.reward).sum(dtype=np.float64))
             self.bonus_count += n
             self.normalizer = queue_mean(self.queue)
         else:
@@ -129,15 +131,18 @@ class VimeReward:
     def take_metrics(self) -> dict[str, float | None]:
         """The row's figures, as metrics.csv's columns name them, and start the next row:
         ``bonus_mean`` (the mean bonus of the transitions stored since the last row that
-        had one; blank where none had), ``bonus_normalizer`` (the last one, nats),
-        ``model_loss`` (the last training's, nats), ``bonus_seconds`` (seconds per env
-        step since the last row: IG, normalization and the BNN's training)."""
+        had one; blank where none had), ``reward_mean`` (the env's mean reward of those
+        same transitions, so that a report gives the bonus's share), ``bonus_normalizer``
+        (the last one, nats), ``model_loss`` (the last training's, nats),
+        ``bonus_seconds`` (seconds per env step since the last row: IG, normalization and
+        the BNN's training)."""
         row = {
             "bonus_mean": self.bonus_sum / self.bonus_count if self.bonus_count else None,
+            "reward_mean": self.reward_sum / self.bonus_count if self.bonus_count else None,
             "bonus_normalizer": self.normalizer,
             "model_loss": self.model_loss,
             "bonus_seconds": self.seconds / self.steps if self.steps else None,
         }
-        self.bonus_sum, self.bonus_count = 0.0, 0
+        self.bonus_sum, self.reward_sum, self.bonus_count = 0.0, 0.0, 0
         self.steps, self.seconds = 0, 0.0
         return row
