@@ -146,6 +146,28 @@ def test_parameters_are_listed_per_strategy():
     assert explorer_params("pink")["sequence_length"] == 1000
 
 
+def test_a_tuning_study_reads_the_chain_on_its_persistence_in_steps_and_its_step():
+    from polyrl.explore.base import params_class
+    from polyrl.explore.params import axis_unit
+
+    chain, noise = params_class("polyrl"), params_class("gaussian")
+    # Lp and b0 varied together: the persistence Lp / b0 in steps, then the step b0, each
+    # with its unit.
+    axes = chain.tuning_axes({"persistence_length": 0.32, "step_size": 0.064})
+    assert axes == {"persistence_steps": 5.0, "step_size": 0.064}
+    # The ratio's float rounding does not show: 0.3 / 0.1 is 2.9999999999999996.
+    assert (
+        chain.tuning_axes({"persistence_length": 0.3, "step_size": 0.1})["persistence_steps"] == 3
+    )
+    assert list(axes) == ["persistence_steps", "step_size"]  # the step last: a figure's x
+    assert axis_unit(chain, "persistence_steps") == "steps"
+    assert axis_unit(chain, "step_size") == "action units"
+    # Either alone, and any other strategy: each setting as given.
+    assert chain.tuning_axes({"step_size": 0.004}) == {"step_size": 0.004}
+    assert noise.tuning_axes({"sigma": 0.1}) == {"sigma": 0.1}
+    assert axis_unit(noise, "sigma") == "action units"
+
+
 @pytest.mark.parametrize(
     ("name", "params", "words"),
     [

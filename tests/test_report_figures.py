@@ -8,6 +8,7 @@ measured with the renderer that writes the PNG."""
 
 from __future__ import annotations
 
+import csv
 import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,6 +43,11 @@ LONG_TASK = {"g": 9.81}
 # Five σ a factor 2 apart, as the tuning study tried: one decade and a bit on a log axis.
 SIGMAS = (0.025, 0.05, 0.1, 0.2, 0.4)
 MAZE = "polyrl/Maze2D-v0"  # a maze with a fixed start and goal cell
+# The chain tuned on its persistence length and its step together, as the tuning-sparse
+# study does: (Lp, b0) pairs of a persistence Lp / b0 of 5 and 20 steps at steps b0 of 1%
+# and 4% of Pendulum's box [-2, 2]. Its angle σ, 0.05 by default, is well under the
+# sqrt(2 b0 / Lp) the chain allows.
+JOINT = ((0.1, 0.02), (0.4, 0.02), (0.4, 0.08), (1.6, 0.08))
 
 
 @dataclass
@@ -101,11 +107,31 @@ def measure(fig: Figure) -> Drawn:
 
 
 @pytest.fixture(scope="module")
-def drawn(tmp_path_factory, tiny_run) -> dict[str, Drawn]:
+def figures_out(tmp_path_factory) -> Path:
+    """The folder ``drawn`` draws every report and section into."""
+    return tmp_path_factory.mktemp("report")
+
+
+@pytest.fixture(scope="module")
+def joint_runs(tmp_path_factory, tiny_run) -> Path:
+    """The folder of PolyRL-DDPG's tiny runs on the ``JOINT`` (Lp, b0) pairs, seed 0."""
+    joint = tmp_path_factory.mktemp("joint")
+    for lp, b0 in JOINT:
+        tiny_run(
+            joint / f"polyrl-{lp}-{b0}", explorer="polyrl", persistence_length=lp, step_size=b0,
+            seed=0, **TINY,
+        )  # fmt: skip
+    return joint
+
+
+@pytest.fixture(scope="module")
+def drawn(tmp_path_factory, tiny_run, joint_runs, figures_out) -> dict[str, Drawn]:
     """ "FOLDER/FILE" -> what it shows, for every figure of: a report of two Pendulum tasks
     (one with a long label) with PolyRL-DDPG and DDPG with Gaussian noise at five σ, one
     seed each; a report of SAC with its two warm-ups; the sensitivity figure with the
-    coverage of each σ walked alone; the maze's coverage section; a map of positions."""
+    coverage of each σ walked alone; the sensitivity section (joint/) of PolyRL-DDPG on
+    the ``JOINT`` (Lp, b0) pairs, one seed each; the maze's coverage section; a map of
+    positions."""
     root = tmp_path_factory.mktemp("runs")
     for kwargs, seed in itertools.product(({}, LONG_TASK), (0,)):
         name = f"{'g' if kwargs else 'plain'}-{seed}"
@@ -121,10 +147,10 @@ def drawn(tmp_path_factory, tiny_run) -> dict[str, Drawn]:
             warmups / strategy, explorer="warmup", strategy=strategy, agent="sac",
             env_kwargs=LONG_TASK, **TINY,
         )  # fmt: skip
-    return draw_all(root, warmups, tmp_path_factory.mktemp("report"))
+    return draw_all(root, warmups, joint_runs, figures_out)
 
 
-def draw_all(root: Path, warmups: Path, out: Path) -> dict[str, Drawn]:
+def draw_all(root: Path, warmups: Path, joint: Path, out: Path) -> dict[str, Drawn]:
     """Every figure of the fixture's data (``drawn``), drawn into ``out`` and measured."""
     # Each strategy walking the maze alone: the coverage section's data, and the
     # positions whose area is each σ's coverage on the sensitivity figure.
@@ -160,7 +186,7 @@ def draw_all(root: Path, warmups: Path, out: Path) -> dict[str, Drawn]:
         for run in load_runs([root])[0]:
             by_task.setdefault(run.task, []).append(run)
         coverage = {
-            (task, "gaussian + ddpg", sigma): float(
+            (task, "gaussian + ddpg", (sigma,)): float(
                 np.mean(
                     [coverage_measure(task, t.positions)[0] for t in walks[("gaussian", sigma)]]
                 )
@@ -170,6 +196,7 @@ def draw_all(root: Path, warmups: Path, out: Path) -> dict[str, Drawn]:
         }
         units = {task: coverage_measure(task, np.zeros((1, 2)))[1] for task in by_task}
         sensitivity_section(Document("t"), by_task, out / "coverage", coverage, units)
+        sensitivity_section(Document("t"), {"Pendulum-v1": load_runs([joint])[0]}, out / "joint")
         traces: dict[str, list[ExplorationTrace]] = {
             "gaussian": walks[("gaussian", 0.1)],
             "polyrl-2021": walks[("polyrl-2021", None)],
@@ -282,3 +309,39 @@ def test_maze_pictures_have_a_key_to_start_goal_and_path(drawn):
     for meaning, rgb in (("start cell", START_COLOR), ("goal cell", GOAL_COLOR)):
         assert key.legend_colours[meaning][:3] == pytest.approx(np.array(rgb) / 255)
     assert "path" in key.legend and "wall" in key.legend
+
+
+def test_a_chain_tuned_on_its_persistence_and_step_is_read_in_its_own_terms(
+    drawn, figures_out, joint_runs
+):
+    with open(figures_out / "joint" / "sensitivity.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == len(JOINT)
+    assert {r["setting"] for r in rows} == {"explorer.persistence_length, explorer.step_size"}
+    assert sorted(r["value"] for r in rows) == sorted(f"{lp}, {b0}" for lp, b0 in JOINT)
+    assert {r["value"]: r["axes"] for r in rows}["0.4, 0.02"] == (
+        "persistence_steps=20, step_size=0.02"
+    )
+    assert {r["axes"] for r in rows} == {
+        f"persistence_steps={steps}, step_size={b0}" for steps in (5, 20) for b0 in (0.02, 0.08)
+    }
+    # The rule's pick from the runs themselves: one seed each, so a configuration's mean is
+    # its run's final return, and Pendulum's continuous returns do not tie.
+    finals = {}
+    for run in load_runs([joint_runs])[0]:
+        explorer = run.config["explorer"]
+        finals[f"{explorer['persistence_length']}, {explorer['step_size']}"] = run.final_return
+    assert len(set(finals.values())) == len(JOINT)
+    (chosen,) = [r["value"] for r in rows if r["chosen"] == "True"]
+    assert chosen == max(finals, key=finals.get)
+    assert (figures_out / "joint" / "Pendulum-v1_sensitivity.png").stat().st_size > 10_000
+    figure = drawn["joint/Pendulum-v1_sensitivity.png"]
+    for title, box in figure.titles.items():
+        assert inside(box, figure.canvas), title
+    # One line per persistence, along the step, each with its legend entry.
+    assert sorted(figure.legend) == [
+        "configuration the tuning rule chose",
+        "persistence_steps = 20 steps",
+        "persistence_steps = 5 steps",
+    ]
+    assert "step_size (action units)" in figure.texts

@@ -171,6 +171,63 @@ def test_the_tuning_rule_breaks_ties_by_training_return_then_the_default():
     assert tuned_value([point(0.1, 0.0, math.nan), point(0.2, 0.0, 0.0)], default=0.1) == 0.2
 
 
+def test_runs_that_vary_two_settings_form_one_curve_of_configurations(tmp_path):
+    from polyrl.reporting.run_records import RunRecord
+    from polyrl.reporting.sensitivity_section import sensitivities, varied_settings
+
+    def record(explorer, final, training):
+        return RunRecord(
+            path=tmp_path / repr(explorer),
+            env="Pendulum-v1",
+            explorer="polyrl",
+            agent="ddpg",
+            seed=0,
+            config={"loop": {"seed": 0}, "agent": {}, "explorer": explorer},
+            eval_steps=np.array([400]),
+            eval_returns=np.array([float(final)]),
+            results=repr(explorer),
+            training_return=training,
+        )
+
+    # A 2 x 2 grid of (Lp, b0): persistence Lp / b0 of 5 and 20 steps at b0 of 0.02 and
+    # 0.08. Two tie on the final return; the training return parts them.
+    grid = {(0.1, 0.02): (-900, 0.0), (0.4, 0.02): (-800, -5.0), (0.4, 0.08): (-800, -2.0),
+            (1.6, 0.08): (-1000, 0.0)}  # fmt: skip
+    runs = [
+        record({"persistence_length": lp, "step_size": b0, "boundary": "reflect"}, *result)
+        for (lp, b0), result in grid.items()
+    ]
+    both = ("explorer.persistence_length", "explorer.step_size")
+    assert varied_settings(runs) == both
+    assert varied_settings(runs[:1]) is None  # nothing differs
+    clipped = {"persistence_length": 0.1, "step_size": 0.02, "boundary": "clip"}
+    assert varied_settings([*runs, record(clipped, 0, 0.0)]) is None  # a name differs too
+    (curve,) = sensitivities({"Pendulum-v1": runs})
+    assert curve.settings == both and curve.method == "polyrl + ddpg"
+    assert [p.value for p in curve.points] == sorted(grid)
+    assert curve.default == (0.08, 0.0004)  # the chain's defaults, (Lp, b0)
+    assert curve.chosen == (0.4, 0.08)
+    # The chain in its own terms: the persistence in steps, then the step.
+    assert curve.reading((0.4, 0.08)) == {"persistence_steps": 5.0, "step_size": 0.08}
+    assert curve.reading_text((0.4, 0.02)) == "persistence_steps=20, step_size=0.02"
+
+
+def test_the_tuning_rule_ranks_configurations_as_it_ranks_values():
+    # The highest mean final return wins outright, then the training return.
+    best = [point((0.1, 0.02), 1.0, 0.0), point((0.4, 0.02), 2.0, 0.0)]
+    assert tuned_value(best, default=None) == (0.4, 0.02)
+    trained = [point((0.1, 0.02), 0.0, 0.3), point((0.1, 0.08), 0.0, 0.5)]
+    assert tuned_value(trained, default=(0.1, 0.02)) == (0.1, 0.08)
+    # Tied on both: the default configuration, every setting at its default, where tried;
+    # one setting at its default is not the default. Else the smallest tuple, in order.
+    tied = [point((0.4, 0.02), 0.0, 0.0), point((0.1, 0.08), 0.0, 0.0)]
+    assert tuned_value(tied, default=(0.1, 0.08)) == (0.1, 0.08)
+    assert tuned_value(tied, default=(0.4, 0.08)) == (0.1, 0.08)
+    assert tuned_value([*tied, point((0.1, 0.02), 0.0, 0.0)], default=(0.4, 0.08)) == (0.1, 0.02)
+    # A default written by other arithmetic is still the default, returned as tried.
+    assert tuned_value(tied, default=(0.1 + 0.2 + 0.1, 0.02)) == (0.4, 0.02)
+
+
 def test_a_run_record_counts_the_training_episodes_that_ended(study):
     from polyrl.reporting.run_records import load_runs
 
@@ -216,8 +273,8 @@ def test_a_studys_coverage_runs_on_the_workers_measure_each_strategy_walked_alon
     assert len(by_task[task]) == 2  # the coverage runs are no training runs
     measured, units, note = strategy_coverage(by_task, load_exploration_runs([tmp_path]))
     # One point per σ, each the mean over seeds 0 and 1 of the strategy walking alone.
-    assert sorted(value for _, _, value in measured) == sorted(SIGMAS)
-    for (_, _, sigma), value in measured.items():
+    assert sorted(value for _, _, (value,) in measured) == sorted(SIGMAS)
+    for (_, _, (sigma,)), value in measured.items():
         direct = []
         for seed in (0, 1):
             walk = ExploreConfig.make("gaussian", {"sigma": sigma}, env=task, steps=300, seed=seed)

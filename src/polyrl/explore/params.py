@@ -51,6 +51,21 @@ class StrategyParams:
     """
 
     trains_a_model: ClassVar[bool] = False
+    # The unit of each axis ``tuning_axes`` reads that is no declared setting (a declared
+    # one keeps its declared unit): a figure's axis labels and legend give it.
+    tuning_axis_units: ClassVar[dict[str, str]] = {}
+
+    @classmethod
+    def tuning_axes(cls, values: dict[str, float]) -> dict[str, float]:
+        """The axes a tuning study reads one configuration on: axis name -> its value,
+        the last axis the one a figure draws along x.
+
+        ``values`` gives the settings the study varies (parameter name -> its value in
+        this configuration). By default each is an axis of its own, as given; a strategy
+        whose settings mean more together (a chain's persistence is its length over its
+        step) overrides this to read them in its own terms.
+        """
+        return dict(values)
 
     def __post_init__(self) -> None:
         hints = _type_hints(type(self))
@@ -70,6 +85,15 @@ def defaults(params_class: type) -> dict[str, Any]:
     for f in dataclasses.fields(params_class):
         out[f.name] = f.default_factory() if f.default is dataclasses.MISSING else f.default
     return out
+
+
+def axis_unit(params_class: type[StrategyParams], axis: str) -> str:
+    """The unit of tuning axis ``axis`` of ``params_class`` (``StrategyParams.tuning_axes``):
+    the axis's own where it declares one, else the setting's declared unit, else ""."""
+    if axis in params_class.tuning_axis_units:
+        return params_class.tuning_axis_units[axis]
+    setting = declared(params_class).get(axis)
+    return setting.unit if setting is not None else ""
 
 
 def help_line(params_class: type, name: str) -> str:

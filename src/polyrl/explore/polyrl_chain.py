@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -36,6 +37,23 @@ class PolyRLParams(StrategyParams):
     angle_std: float = setting(0.05, "σ of the bond angle", unit="radians", low=0.0)
     boundary: str = setting("reflect", "what a step out of the box does", choices=BOUNDARIES)
     calibrate: bool = setting(True, "exact persistence length (true) or the paper's rule")
+
+    tuning_axis_units: ClassVar[dict[str, str]] = {"persistence_steps": "steps"}
+
+    @classmethod
+    def tuning_axes(cls, values: dict[str, float]) -> dict[str, float]:
+        """Where a study varies Lp and b0 together, the chain's own terms: its persistence
+        Lp / b0 in steps, then its step b0 (the last axis, a figure's x); Lp alone says
+        little, since the same Lp persists for more steps with a shorter step. Otherwise
+        each setting as given."""
+        if not {"persistence_length", "step_size"} <= values.keys():
+            return super().tuning_axes(values)
+        rest = {k: v for k, v in values.items() if k not in ("persistence_length", "step_size")}
+        # 12 significant digits: the ratio of two decimal values carries float rounding, and
+        # a persistence meant as 3 steps (0.3 / 0.1) should read, and group, as 3, not as
+        # 2.9999999999999996.
+        steps = float(f"{values['persistence_length'] / values['step_size']:.12g}")
+        return {**rest, "persistence_steps": steps, "step_size": values["step_size"]}
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -80,10 +80,10 @@ def build_report(
     under ``paths`` (run and sweep directories).
 
     ``study``, where given, opens the report (what the study is, the figures a reader wants
-    first) and gives runs.csv each run's command. Where runs of a strategy vary one
-    setting, the sensitivity section shows it, with the state coverage of the strategy
-    alone at each value where ``paths`` hold its exploration runs (a study's coverage
-    runs, ``polyrl.experiments.study``).
+    first) and gives runs.csv each run's command. Where runs of a strategy vary one or
+    more settings, the sensitivity section shows them, with the state coverage of the
+    strategy alone at each configuration where ``paths`` hold its exploration runs (a
+    study's coverage runs, ``polyrl.experiments.study``).
 
     ``success_thresholds`` gives tasks a success threshold (task -> the return a run must
     reach), over polyrl's own (``polyrl.reporting.success``): the report counts the seeds
