@@ -160,9 +160,12 @@ def env_step_seconds(env_id: str) -> float:
     try:
         env.reset(seed=0)
         env.action_space.seed(0)
+        # Drawn before the clock starts: a run's actions come from its policy, and
+        # sampling each one from the space costs about half a MuJoCo step again.
+        actions = [env.action_space.sample() for _ in range(_ENV_TIMING_STEPS)]
         t0 = time.perf_counter()
-        for _ in range(_ENV_TIMING_STEPS):
-            _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        for action in actions:
+            _, _, terminated, truncated, _ = env.step(action)
             if terminated or truncated:
                 env.reset()
         return (time.perf_counter() - t0) / _ENV_TIMING_STEPS
