@@ -71,6 +71,19 @@ def test_each_learner_writes_config_metrics_and_status(
     assert status["last_eval"] == pytest.approx(float(rows[-1]["eval_return"]))
 
 
+def test_trpo_takes_its_rollout_length_gae_lambda_and_target_kl(tmp_path, metrics_rows):
+    out = tmp_path / "trpo"
+    own = {"rollout_steps": 256, "gae_lambda": 0.9, "target_kl": 0.02}
+    polyrl.train("Pendulum-v1", out=out, agent="sb3-trpo", **COMMON, **own)
+    config = RunDirectory(out).read_config()
+    assert {k: config["agent"][k] for k in own} == own
+    sb3 = config["stable_baselines3_kwargs"]
+    assert (sb3["n_steps"], sb3["gae_lambda"], sb3["target_kl"]) == (256, 0.9, 0.02)
+    # Whole rollouts of 256 steps: 400 steps end at the second one's end, 512.
+    assert [int(r["env_step"]) for r in metrics_rows(out)] == [200, 512]
+    assert not any(line.startswith(tuple(own)) for line in config["not_applied"])
+
+
 def test_sac_warmup_actions_come_from_the_explorer():
     env = make_vec_env("Pendulum-v1", n_envs=1, seed=0)
     warmup = make_explorer("polyrl", low=-2.0, high=2.0, dim=1, seed=0, step_size=0.01)
@@ -118,6 +131,10 @@ def test_same_seed_same_metrics(tmp_path, metrics_rows):
         ({"actor_lr": 1e-3, "critic_lr": 3e-4}, "one learning rate"),
         ({"agent": "sb3-trpo", "explorer": "polyrl"}, "set explorer to none or vime"),
         ({"agent": "sb3-trpo", "learning_starts": 10}, "sb3-trpo cannot take these settings"),
+        ({"agent": "sb3-trpo", "rollout_steps": 1}, "rollout_steps must be an integer >= 2"),
+        ({"agent": "sb3-trpo", "gae_lambda": 1.5}, r"gae_lambda must be in \[0.0, 1.0\]"),
+        ({"agent": "sb3-trpo", "target_kl": 0.0}, "target_kl must be > 0"),
+        ({"rollout_steps": 256}, "unknown td3 config field 'rollout_steps'"),
         ({"explorer": "polyrll"}, "did you mean 'polyrl'"),
         ({"steps": 0}, "steps must be an integer >= 1"),
         ({"eval_every": 0}, "eval_every must be an integer >= 1"),

@@ -20,14 +20,18 @@ from pathlib import Path
 from typing import Any
 
 from polyrl.agents import learner_names as jax_learner_names
-from polyrl.agents.config import SETTING_HELP
 from polyrl.checks import require_output_dir
 from polyrl.cli.env_kwargs import add_env_kwargs
 from polyrl.cli.wrappers import add_wrappers
 from polyrl.explore import explorer_names
 from polyrl.settings import DEFAULT_PRESET, LOOP_FIELDS, PRESETS, LoopConfig, load_toml
-from polyrl.settings.learners import learner_names
-from polyrl.settings.schema import agent_fields, explorer_param_help, explorer_params
+from polyrl.settings.learners import declaration, learner_names
+from polyrl.settings.schema import (
+    agent_fields,
+    agent_setting_help,
+    explorer_param_help,
+    explorer_params,
+)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -71,13 +75,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         shown = _preset_values("loop", field.name, field.default)
         _add_setting(loop, "loop", field.name, field.default, help_text, shown, kind=field.type)
     agent = p.add_argument_group("learner settings (defaults: the preset, else the learner's)")
-    for name, default in _union(agent_fields(a) for a in jax_learner_names()).items():
+    for name, default in _union(agent_fields(a) for a in _settings_owners()).items():
         _add_setting(
             agent,
             "agent",
             name,
             default,
-            SETTING_HELP[name],
+            agent_setting_help(name),
             _preset_values("agent", name, None) or _learner_defaults(name),
         )
     tables = [
@@ -91,7 +95,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         f"Tables of settings ({', '.join(tables)}) are set in the config file's [explorer] table.",
     )
     # A strategy's setting named like a loop or learner setting gets a prefixed flag.
-    taken = set(LOOP_FIELDS) | set(_union(agent_fields(a) for a in jax_learner_names()))
+    taken = set(LOOP_FIELDS) | set(_union(agent_fields(a) for a in _settings_owners()))
     for name, default in _union(explorer_params(e) for e in explorer_names()).items():
         if isinstance(default, dict):
             continue  # a table of settings: set in the config file's [explorer] table
@@ -310,10 +314,16 @@ def _strategy_defaults(name: str, users: list[str]) -> str:
     return ", ".join(shown)
 
 
+def _settings_owners() -> list[str]:
+    """The learners whose configs are their own: polyrl's, and the external ones that
+    declare settings of their own (the others take a twin's, already listed)."""
+    return [*jax_learner_names(), *(a for a in learner_names() if declaration(a).settings)]
+
+
 def _learner_defaults(name: str) -> str:
     return ", ".join(
         f"{a}: {_format(agent_fields(a)[name])}"
-        for a in jax_learner_names()
+        for a in _settings_owners()
         if name in agent_fields(a)
     )
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from polyrl.integrations.trpo_settings import TRPO_OWN, TRPOConfig
 from polyrl.settings.learners import LearnerDeclaration, register_learner
 
 SB3 = "sb3"
@@ -43,7 +44,7 @@ _BOOKKEEPING = {
     "record_exploration_every": "SB3 runs write no exploration.npz",
 }
 # The settings TRPO has a name for (its value function's rate is critic_lr).
-_TRPO_USES = {"hidden_sizes", "gamma", "critic_lr", "batch_size"}
+_TRPO_USES = {"hidden_sizes", "gamma", "critic_lr", "batch_size", *TRPO_OWN}
 
 
 def one_learning_rate(loop: Any, learner: Any) -> None:
@@ -132,7 +133,7 @@ _NO_VIME = {
 # What each explores with where no strategy is named: DDPG and TD3 their usual Gaussian
 # action noise (polyrl's gaussian, its σ from the preset), SAC and TRPO their own
 # stochastic policies (SAC after random_steps of uniform actions). TRPO has no JAX twin;
-# it takes DDPG's names for the few settings it shares.
+# it takes DDPG's names for the few settings it shares and adds its own (trpo_settings).
 SB3_LEARNERS: dict[str, LearnerDeclaration] = {
     d.name: d
     for d in (
@@ -159,6 +160,7 @@ SB3_LEARNERS: dict[str, LearnerDeclaration] = {
             # VIME's bonus goes into TRPO's rollout rewards (integrations.sb3_vime).
             refused_loop={**_REFUSED_LOOP, **_REFUSED_TRPO_LOOP},
             refused_agent=_REFUSED_TRPO_AGENT,
+            settings=TRPOConfig,
         ),
     )
 }

@@ -17,7 +17,12 @@ its twin learner would use (``polyrl.integrations.sb3_learners``):
     explorer and its parameters       DDPG and TD3: the action noise, in action units;
                                       SAC: its warm-up in place of uniform actions
 
-TRPO takes gamma, hidden_sizes, critic_lr (its value function's rate) and batch_size;
+TRPO takes gamma, hidden_sizes, critic_lr (its value function's rate) and batch_size,
+and its own settings (``polyrl.integrations.trpo_settings``):
+
+    rollout_steps                     n_steps
+    gae_lambda, target_kl             the same names
+
 with explorer vime, VIME's settings go to its bonus (``polyrl.integrations.sb3_vime``).
 Evaluation (eval_every, eval_episodes, eval_max_steps) and logging (log_every) are
 polyrl's own, as in a JAX run. ``reward_scale`` has no SB3 name: refused where a file
@@ -62,7 +67,12 @@ def sb3_arguments(config: TrainConfig) -> SB3Arguments:
         "policy_kwargs": {"net_arch": [int(h) for h in learner.hidden_sizes]},
     }
     if agent == "sb3-trpo":
-        kwargs["learning_rate"] = learner.critic_lr
+        kwargs.update(
+            learning_rate=learner.critic_lr,
+            n_steps=learner.rollout_steps,
+            gae_lambda=learner.gae_lambda,
+            target_kl=learner.target_kl,
+        )
         if loop.explorer == "vime":  # VIME's bonus in its rewards (sb3_vime)
             return SB3Arguments(kwargs, "vime", dataclasses.asdict(config.explorer))
         return SB3Arguments(kwargs, None, {})

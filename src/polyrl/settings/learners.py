@@ -16,9 +16,9 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from polyrl.agents.config import REFERENCE_RANDOM_STEPS
+from polyrl.agents.config import REFERENCE_RANDOM_STEPS, LearnerConfig, config_for, field_names
 from polyrl.agents.config import learner_names as jax_learner_names
-from polyrl.checks import require_choice
+from polyrl.checks import require_choice, unknown_name_message
 
 JAX = "jax"  # the family of polyrl's own learners
 # The strategy a JAX run uses where none is named: PolyRL's first form (Algorithm 1).
@@ -35,6 +35,9 @@ class LearnerDeclaration:
             (``sb3``); a run starts through its family's entry (``polyrl.launch``).
         library: the library's name, for messages.
         twin: the JAX learner whose settings (and ``REFERENCE_RANDOM_STEPS``) it takes.
+        settings: its own config dataclass, where it has settings its twin has no name
+            for (TRPO's rollout length): the twin's config with those added; None: the
+            twin's config as it is.
         default_explorer: the strategy where a run names none.
         explorers: the strategies it runs; None: every strategy polyrl drives.
         explorers_reason: why it runs only ``explorers`` (for the refusal).
@@ -57,6 +60,7 @@ class LearnerDeclaration:
     twin: str
     default_explorer: str
     library: str = "polyrl"
+    settings: type | None = None
     explorers: tuple[str, ...] | None = None
     explorers_reason: str = ""
     own_explorers: tuple[str, ...] = ()
@@ -108,6 +112,23 @@ def declaration(agent: str) -> LearnerDeclaration:
 def settings_learner(agent: str) -> str:
     """The JAX learner whose settings ``agent`` takes (``agent`` itself for a JAX one)."""
     return declaration(agent).twin
+
+
+def learner_config(agent: str, **overrides: Any) -> LearnerConfig:
+    """Learner ``agent``'s config with ``overrides`` applied: a JAX learner's own, an
+    external one's ``settings`` where it declares them, else its twin's.
+
+    Raises:
+        ValueError: for an unknown field (naming the closest valid ones) or a bad value.
+    """
+    learner = declaration(agent)
+    if learner.settings is None:
+        return config_for(learner.twin, **overrides)
+    valid = field_names(learner.settings)
+    for name in overrides:
+        if name not in valid:
+            raise ValueError(unknown_name_message(f"{agent} config field", name, valid))
+    return learner.settings(**overrides)
 
 
 def owner_of(explorer: str) -> LearnerDeclaration | None:

@@ -8,18 +8,30 @@ import dataclasses
 from functools import cache
 from typing import Any
 
-from polyrl.agents.config import config_for
-from polyrl.agents.config import learner_names as jax_learner_names
+from polyrl.agents.config import SETTING_HELP
 from polyrl.explore import explorer_names
 from polyrl.explore.base import params_class
 from polyrl.explore.params import defaults, help_line
-from polyrl.settings.learners import settings_learner
+from polyrl.settings.learners import declaration, learner_config, learner_names
 
 
 def agent_fields(agent: str) -> dict[str, Any]:
-    """Field name -> default of learner ``agent``'s config (an external learner: its
-    twin's)."""
-    return dataclasses.asdict(config_for(settings_learner(agent)))
+    """Field name -> default of learner ``agent``'s config (an external learner: its own
+    settings where it declares them, else its twin's)."""
+    return dataclasses.asdict(learner_config(agent))
+
+
+def agent_setting_help(name: str) -> str:
+    """The help line of learner setting ``name``: polyrl's learners' shared line, else the
+    line an external learner's own settings give it."""
+    if name in SETTING_HELP:
+        return SETTING_HELP[name]
+    for agent in learner_names():
+        settings = declaration(agent).settings
+        fields = {} if settings is None else {f.name: f for f in dataclasses.fields(settings)}
+        if name in fields:
+            return fields[name].metadata["help"]
+    raise ValueError(f"no learner has a setting named {name!r}")
 
 
 def explorer_params(explorer: str) -> dict[str, Any]:
@@ -35,8 +47,8 @@ def explorer_param_help(explorer: str) -> dict[str, str]:
 
 @cache
 def all_agent_fields() -> tuple[str, ...]:
-    """Every field any learner's config has, sorted."""
-    return tuple(sorted({f for a in jax_learner_names() for f in agent_fields(a)}))
+    """Every field any learner's config has (an external learner's own included), sorted."""
+    return tuple(sorted({f for a in learner_names() for f in agent_fields(a)}))
 
 
 @cache

@@ -7,11 +7,11 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from polyrl.agents.config import DEFAULT_REWARD_SCALE, LearnerConfig, config_for
+from polyrl.agents.config import DEFAULT_REWARD_SCALE, LearnerConfig
 from polyrl.checks import unknown_name_message
 from polyrl.explore.base import make_params
 from polyrl.explore.params import StrategyParams
-from polyrl.settings.learners import declaration
+from polyrl.settings.learners import declaration, learner_config
 from polyrl.settings.loop import LOOP_FIELDS, LoopConfig, current_loop_names
 
 
@@ -21,7 +21,8 @@ class TrainConfig:
 
     Attributes:
         loop: the loop's settings, its choices made (``polyrl.settings.choice``).
-        agent: the learner's config dataclass (an external learner: its twin's), e.g.
+        agent: the learner's config dataclass (an external learner: its own settings
+            where it declares them, else its twin's), e.g.
             ``polyrl.agents.DDPGConfig``.
         explorer: the strategy's validated parameters, e.g.
             ``polyrl.explore.noise.GaussianParams``.
@@ -90,7 +91,7 @@ def complete_config(
     """The run of ``loop`` with its learner's and its strategy's values, validated, and
     refused where its learner cannot run it (``LearnerDeclaration.check``)."""
     learner = declaration(loop.agent)
-    agent_config = config_for(learner.twin, **agent)
+    agent_config = learner_config(learner.name, **agent)
     if learner.check is not None:
         learner.check(loop, agent_config)
     params = make_params(loop.explorer, **explorer)
