@@ -409,3 +409,71 @@ def test_benchmark_refuses_an_unknown_task_before_anything_is_written(tmp_path, 
     assert main(["benchmark", "navigation", "--task", "polyrl/Maze3D-v0", "--out", str(out)]) == 2
     assert "did you mean 'polyrl/Maze2D-v0'" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_the_sparse_and_navigation_suites_declare_how_their_report_reads_them():
+    from polyrl.experiments.suites import SuiteReport
+
+    for budget in ("small", "paper"):
+        sparse, navigation = load_suite("sparse", budget), load_suite("navigation", budget)
+        primary = ("polyrl + ddpg", "gaussian + ddpg")
+        assert sparse.report == SuiteReport(3, primary, ("polyrl/SparseHopper-v0",))
+        assert navigation.report == SuiteReport(3, primary, ())
+    assert load_suite("dense").report == SuiteReport()  # no [report]: today's reading
+
+
+REPORT_SUITE = (
+    'env = ["polyrl/Maze2D-v0", "Pendulum-v1"]\n[budget.small]\nseeds = 1\nsteps = 1000\n'
+    '[[part]]\nname = "a"\n[part.grid]\nexplorer = ["gaussian", "polyrl"]\n'
+)
+
+
+@pytest.mark.parametrize(
+    ("table", "message"),
+    [
+        ("primery = 1", "unknown key 'primery'; did you mean 'primary'"),
+        ("final_evaluations = 0", "final_evaluations must be an integer >= 1, got 0"),
+        (
+            'primary = { method = "polyrl + ddpg", against = "gausian + ddpg" }',
+            "primary against: unknown method 'gausian + ddpg'; did you mean 'gaussian + ddpg'",
+        ),
+        (
+            'primary = { method = "polyrl + ddpg", against = "polyrl + ddpg" }',
+            "primary compares 'polyrl + ddpg' with itself",
+        ),
+        ('primary = { method = "polyrl + ddpg" }', "primary must be { method = "),
+        (
+            'apart = ["Pendulum-v2"]',
+            "apart: unknown task 'Pendulum-v2'; did you mean 'Pendulum-v1'",
+        ),
+    ],
+)
+def test_a_suite_s_report_table_is_refused_in_one_line_naming_the_nearest(
+    tmp_path, monkeypatch, table, message
+):
+    monkeypatch.setattr(suites, "SUITE_DIR", tmp_path)
+    (tmp_path / "mine.toml").write_text(REPORT_SUITE + f"[report]\n{table}\n")
+    with pytest.raises(ValueError, match=re.escape(message)) as err:
+        load_suite("mine")
+    assert "[report]" in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_suite_s_report_table_names_its_methods_as_the_report_labels_them(tmp_path, monkeypatch):
+    monkeypatch.setattr(suites, "SUITE_DIR", tmp_path)
+    report = (
+        '[report]\nfinal_evaluations = 2\napart = ["Pendulum-v1"]\n'
+        'primary = { method = "polyrl + ddpg", against = "gaussian + ddpg" }\n'
+    )
+    # A grid axis the pair varies names the method by its value, as the report does.
+    grid = REPORT_SUITE.replace('explorer = ["gaussian", "polyrl"]', 'explorer = ["gaussian"]')
+    grid += '"explorer.sigma" = [0.1, 0.3]\n'
+    grid += '[[part]]\nname = "b"\n[part.grid]\nexplorer = ["polyrl"]\n'
+    (tmp_path / "mine.toml").write_text(grid + report)
+    nearest = "did you mean 'gaussian + ddpg (sigma=0.3)' or 'gaussian + ddpg (sigma=0.1)'"
+    with pytest.raises(ValueError, match=re.escape(nearest)):
+        load_suite("mine")
+    text = grid + report.replace('"gaussian + ddpg"', '"gaussian + ddpg (sigma=0.3)"')
+    (tmp_path / "mine.toml").write_text(text)
+    suite = load_suite("mine")
+    assert suite.report.primary == ("polyrl + ddpg", "gaussian + ddpg (sigma=0.3)")
+    assert suite.report.apart == ("Pendulum-v1",) and suite.report.final_evaluations == 2

@@ -211,7 +211,9 @@ def benchmark(
     runs of the suite alone (the names its runs.csv lists); ``settings`` are settings
     files laid over the budget's tuned values (a tune's ``chosen.toml``, ``polyrl.tune``).
     Rerunning skips what is done and resumes what was interrupted; the report is written
-    again from every run in ``out``.
+    again from every run in ``out``, read as the suite file's ``[report]`` says (a run's
+    final score, the primary comparison, the tasks reported apart;
+    ``polyrl.experiments.suites``).
     """
     from polyrl.experiments.runner import Execution
     from polyrl.experiments.store import SweepStore
@@ -239,7 +241,12 @@ def benchmark(
     store = SweepStore(where)
     paths = [store.run_path(n) for n in study_run_names(whole)] if tasks else [where]
     paths = [p for p in paths if p.exists()]
-    return StudyResult(where, summary, build_report(paths, where / "report", study=page))
+    built = build_report(
+        paths, where / "report", study=page,
+        final_evaluations=whole.report.final_evaluations, primary=whole.report.primary,
+        apart=whole.report.apart,
+    )  # fmt: skip
+    return StudyResult(where, summary, built)
 
 
 def tune(
@@ -272,15 +279,20 @@ def report(
     *paths: str | os.PathLike,
     out: str | os.PathLike = "report",
     success_thresholds: dict[str, float] | None = None,
+    final_evaluations: int = 1,
 ) -> Any:
     """Figures, tables and statistics of run and sweep directories (``polyrl report``);
     returns what it wrote (``html`` and ``markdown`` paths) and the runs it left out or
     flagged (``polyrl.reporting.build.BuiltReport``). ``success_thresholds`` (task ->
     return) gives tasks the success threshold the report counts seeds against, over
-    polyrl's own (``polyrl.reporting.success``)."""
+    polyrl's own (``polyrl.reporting.success``). A run's final score is the mean of its
+    last ``final_evaluations`` evaluations (1: the last alone)."""
     from polyrl.reporting.build import build_report
 
-    return build_report([Path(p) for p in paths], Path(out), success_thresholds=success_thresholds)
+    return build_report(
+        [Path(p) for p in paths], Path(out), success_thresholds=success_thresholds,
+        final_evaluations=final_evaluations,
+    )  # fmt: skip
 
 
 def load(path: str | os.PathLike, policy: str = "final") -> Any:

@@ -8,7 +8,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from polyrl.checks import require_output_dir
+from polyrl.checks import require_int_at_least, require_output_dir
 from polyrl.reporting.run_identity import conflict_message
 
 
@@ -24,6 +24,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "VALUE (repeat for several tasks; over polyrl's own, return > 0 on the sparse "
         "tasks and the mazes)",
     )
+    p.add_argument(
+        "--final-evaluations",
+        type=int,
+        default=1,
+        metavar="K",
+        help="a run's final score: the mean of its last K evaluations, all of a run's where "
+        "it has fewer (default 1: the last evaluation alone); runs.csv keeps the last "
+        "beside it",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -34,7 +43,12 @@ def run(args: argparse.Namespace) -> int:
 
     out = require_output_dir("--out", args.out)
     thresholds = parse_success_thresholds(args.success_threshold)  # refused: ValueError
-    report = build_report(list(args.paths), out, success_thresholds=thresholds)
+    # Refused before the folder is made: nothing is written for a bad K.
+    require_int_at_least("--final-evaluations", args.final_evaluations, 1)
+    report = build_report(
+        list(args.paths), out, success_thresholds=thresholds,
+        final_evaluations=args.final_evaluations,
+    )  # fmt: skip
     for path, reason in report.skipped:
         print(f"polyrl report: skipped {path}: {reason}", file=sys.stderr)
     for path, reason in report.not_compared:

@@ -23,6 +23,16 @@ A suite is a set of tasks, the parts of its grid (each a sweep file's ``[base]``
     steps = 20000                  # at each of its settings, for this many steps
     seeds = 3                      # on each of seeds 0 .. seeds-1
 
+    [report]                       # optional: how `polyrl benchmark` reports the suite
+    final_evaluations = 3          # a run's final score: the mean of its last 3
+                                   # evaluations (default 1, the last alone)
+    primary = { method = "polyrl + ddpg", against = "gaussian + ddpg" }
+                                   # the comparison chosen before the runs, the methods
+                                   # as the report labels them; every other is secondary
+    apart = ["polyrl/SparseHopper-v0"]   # the tuning task: reported in a section of its
+                                   # own, out of the pooled primary comparison and the
+                                   # across-task aggregates
+
     [[part]]                       # DDPG with each strategy
     name = "ddpg"
     budgets = ["small", "paper"]   # the budgets it runs at (default: every one)
@@ -34,6 +44,14 @@ A part's runs are every task × its grid × the seeds. Each run's config is the 
 preset, then the part's ``[base]``, then the budget's values (its included settings files
 in order, then its own values on top: steps, evaluation, learner sizes), which override the
 part's so that one budget sizes every part alike.
+
+The ``[report]`` table is checked when the suite loads: ``primary`` names two of the
+methods the suite's runs at the budget make, as the report labels them
+(``polyrl.experiments.method_labels``: strategy + learner, ``warmup + sac
+(strategy=uniform)``), and ``apart`` tasks of its ``env``; an unknown one is refused with
+the nearest valid names. The primary comparison is declared in the file, before any run,
+so that the report's one confirmatory comparison is not chosen on the results it is then
+read from (``polyrl.reporting.primary_comparison``).
 """
 
 from __future__ import annotations
@@ -45,18 +63,39 @@ from typing import Any
 
 from polyrl.checks import require_int_at_least, unknown_name_message
 from polyrl.experiments.grid import RunPoint, expand
+from polyrl.experiments.method_labels import method_labels
 from polyrl.experiments.sweep_file import parse_sweep
 from polyrl.settings.toml_file import read_toml
 
 SUITE_DIR = Path(__file__).with_name("suite_files")
 # Settings files a budget may include: [base] values that several suites share.
 SETTINGS_DIR = SUITE_DIR / "settings"
-TOP_KEYS = ("description", "env", "budget", "coverage", "part")
+TOP_KEYS = ("description", "env", "budget", "coverage", "report", "part")
 COVERAGE_KEYS = ("steps", "seeds")
+REPORT_KEYS = ("final_evaluations", "primary", "apart")
+PRIMARY_KEYS = ("method", "against")
 PART_KEYS = ("name", "budgets", "base", "grid")
 # A budget's own keys; the others are [base] values (loop settings, [agent], [explorer]).
 BUDGET_KEYS = ("description", "seeds", "first_seed", "preset", "include")
 SUITE_AXES = ("env", "seed")  # the suite gives these axes; a part's grid may not
+
+
+@dataclass(frozen=True)
+class SuiteReport:
+    """A suite file's ``[report]`` table: how the report of its runs reads them.
+
+    Attributes:
+        final_evaluations: a run's final score is the mean of its last this many
+            evaluations (1: the last alone).
+        primary: (method, against), the comparison declared before the runs, methods as
+            the report labels them; None where the file declares none.
+        apart: the tasks reported apart (the tuning task), out of the pooled primary
+            comparison and the across-task aggregates.
+    """
+
+    final_evaluations: int = 1
+    primary: tuple[str, str] | None = None
+    apart: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -75,6 +114,7 @@ class SuiteRuns:
         settings: the settings files given beside the budget's own (``load_suite``).
         tasks: the tasks ``select_tasks`` kept, where it was asked (``--task``); empty:
             the suite's every task.
+        report: the ``[report]`` table, validated against the runs and tasks.
     """
 
     name: str
@@ -90,6 +130,7 @@ class SuiteRuns:
     coverage_seeds: int = 0
     settings: tuple[Path, ...] = ()  # settings files laid over the budget's (``load_suite``)
     tasks: tuple[str, ...] = ()
+    report: SuiteReport = SuiteReport()
 
 
 def suite_names() -> list[str]:
@@ -195,7 +236,60 @@ def load_suite(
             f"suite file {str(path)!r} [coverage] seeds", coverage.get("seeds", 3), 1
         ),
         settings=tuple(Path(f) for f in settings),
+        report=_report_table(data.get("report", {}), path, list(envs), list(runs.values())),
     )
+
+
+def suite_methods(runs: list[RunPoint]) -> list[str]:
+    """The methods ``runs`` make, sorted, as a report labels them: each task's runs
+    labelled as the report's section of that task labels them (``method_labels``)."""
+    labels: set[str] = set()
+    for env in dict.fromkeys(r.config.loop.env for r in runs):
+        on_env = [r.config for r in runs if r.config.loop.env == env]
+        labels.update(
+            method_labels([(f"{c.loop.explorer} + {c.loop.agent}", c.to_dict()) for c in on_env])
+        )
+    return sorted(labels)
+
+
+def _report_table(table: Any, path: Path, envs: list[str], runs: list[RunPoint]) -> SuiteReport:
+    """The ``[report]`` table, each name checked against the suite's own methods and
+    tasks."""
+    where = f"suite file {str(path)!r} [report]"
+    if not isinstance(table, dict):
+        raise ValueError(f"{where} must be a table, got {table!r}")
+    for key in table:
+        if key not in REPORT_KEYS:
+            raise ValueError(f"{where}: " + unknown_name_message("key", key, REPORT_KEYS))
+    final = require_int_at_least(f"{where} final_evaluations", table.get("final_evaluations", 1), 1)
+    primary = None
+    if "primary" in table:
+        given = table["primary"]
+        if (
+            not isinstance(given, dict)
+            or sorted(given) != sorted(PRIMARY_KEYS)
+            or not all(isinstance(v, str) for v in given.values())
+        ):
+            raise ValueError(
+                f'{where} primary must be {{ method = "...", against = "..." }}, two method '
+                f"names, got {given!r}"
+            )
+        methods = suite_methods(runs)
+        for key in PRIMARY_KEYS:
+            if given[key] not in methods:
+                raise ValueError(
+                    f"{where} primary {key}: " + unknown_name_message("method", given[key], methods)
+                )
+        if given["method"] == given["against"]:
+            raise ValueError(f"{where} primary compares {given['method']!r} with itself")
+        primary = (given["method"], given["against"])
+    apart = table.get("apart", [])
+    if not isinstance(apart, list) or not all(isinstance(t, str) for t in apart):
+        raise ValueError(f"{where} apart must be a list of the suite's tasks, got {apart!r}")
+    for task in apart:
+        if task not in envs:
+            raise ValueError(f"{where} apart: " + unknown_name_message("task", task, envs))
+    return SuiteReport(final, primary, tuple(dict.fromkeys(apart)))
 
 
 def select_tasks(suite: SuiteRuns, tasks: list[str]) -> SuiteRuns:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections import defaultdict
 
+from polyrl.experiments.method_labels import config_settings, method_labels
 from polyrl.reporting.run_records import RunRecord
 
 
@@ -11,21 +12,12 @@ def group_by_method(runs: list[RunRecord]) -> dict[str, list[RunRecord]]:
     """Runs of one task grouped into methods: strategy + learner, plus any setting that
     differs between runs of that pair (a persistence length of a sweep, say); seeds are
     what varies within a method."""
-    pairs: dict[str, list[RunRecord]] = defaultdict(list)
-    for r in runs:
-        pairs[r.label].append(r)
+    labels = method_labels([(r.label, r.config) for r in runs])
+    # Pair by pair in the order the pairs come, as the methods have always been listed.
+    first = {pair: i for i, pair in reversed(list(enumerate(r.label for r in runs)))}
     methods: dict[str, list[RunRecord]] = defaultdict(list)
-    for label, rs in pairs.items():
-        settings = [setting_items(r) for r in rs]
-        varying = _telling_keys(
-            settings,
-            sorted(
-                k for k in set().union(*settings) if len({repr(s.get(k)) for s in settings}) > 1
-            ),
-        )
-        for r, s in zip(rs, settings, strict=True):
-            extra = ", ".join(f"{k.rpartition('.')[2]}={s.get(k)}" for k in varying)
-            methods[f"{label} ({extra})" if extra else label].append(r)
+    for i in sorted(range(len(runs)), key=lambda i: first[runs[i].label]):
+        methods[labels[i]].append(runs[i])
     return dict(methods)
 
 
@@ -52,29 +44,4 @@ def is_studied(run: RunRecord) -> bool:
 def setting_items(run: RunRecord) -> dict[str, object]:
     """Every setting of a run but its seed, as flat ``section.key`` entries (the
     ``env_kwargs`` one per keyword: ``loop.env_kwargs.NAME``)."""
-    out = {}
-    for section, values in run.config.items():
-        if not isinstance(values, dict):
-            continue
-        for k, v in values.items():
-            if (section, k) == ("loop", "env_kwargs"):  # each kwarg its own setting
-                out.update({f"{section}.{k}.{name}": x for name, x in v.items()})
-            elif (section, k) != ("loop", "seed"):
-                out[f"{section}.{k}"] = v
-    return out
-
-
-def _telling_keys(settings: list[dict[str, object]], varying: list[str]) -> list[str]:
-    """The varying settings that name the methods apart: one that varies only with the
-    others (a warm-up's parameter table that goes with its strategy, say) adds nothing
-    to a label and is dropped; tables go first, so that a plain value names the method."""
-
-    def groups(keys: list[str]) -> int:
-        return len({tuple(repr(s.get(k)) for k in keys) for s in settings})
-
-    keys = list(varying)
-    for key in sorted(varying, key=lambda k: (not isinstance(settings[0].get(k), dict), k)):
-        rest = [k for k in keys if k != key]
-        if rest and groups(rest) == groups(keys):
-            keys = rest
-    return keys
+    return config_settings(run.config)

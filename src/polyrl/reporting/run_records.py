@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from polyrl.checks import require_int_at_least
 from polyrl.reporting.exploration_runs import is_exploration_run
 from polyrl.reporting.run_dirs import find_run_dirs
 from polyrl.reporting.run_identity import results_digest, run_id
@@ -64,6 +65,9 @@ class RunRecord:
     # The task as the report groups and names it: the env id, with its env kwargs and
     # wrappers where the run gives any (``reporting.task_labels``); the id where not given.
     task: str = ""
+    # How many of its last evaluations the run's final score averages (a report's
+    # ``final_evaluations``): a run with fewer averages every one it has.
+    final_evaluations: int = 1
     _exploration: dict[str, np.ndarray] | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
@@ -82,6 +86,20 @@ class RunRecord:
 
     @property
     def final_return(self) -> float:
+        """The run's final score: the mean of its last ``final_evaluations`` evaluation
+        returns, of every one where it has fewer (``averaged_evaluations`` says how many).
+        With 1, the last evaluation's return, bit for bit."""
+        return float(np.mean(self.eval_returns[-self.averaged_evaluations :]))
+
+    @property
+    def averaged_evaluations(self) -> int:
+        """How many evaluations ``final_return`` averages: ``final_evaluations``, or all
+        of the run's where it has fewer."""
+        return min(self.final_evaluations, len(self.eval_returns))
+
+    @property
+    def last_evaluation(self) -> float:
+        """The last evaluation's mean return, whatever the final score averages."""
         return float(self.eval_returns[-1])
 
     @property
@@ -99,13 +117,26 @@ class RunRecord:
         return self._exploration
 
 
-def load_runs(paths: list[Path]) -> tuple[list[RunRecord], list[tuple[Path, str]]]:
+def final_score_text(final_evaluations: int) -> str:
+    """What a report calls the final score of runs whose ``final_evaluations`` is this:
+    "the last evaluation", "the mean of the last 3 evaluations"."""
+    if final_evaluations == 1:
+        return "the last evaluation"
+    return f"the mean of the last {final_evaluations} evaluations"
+
+
+def load_runs(
+    paths: list[Path], final_evaluations: int = 1
+) -> tuple[list[RunRecord], list[tuple[Path, str]]]:
     """Completed training runs under ``paths``, and (path, reason) for each one skipped;
-    pure-exploration runs are not training runs (``exploration_runs`` reads them).
+    pure-exploration runs are not training runs (``exploration_runs`` reads them). Each
+    run's final score is the mean of its last ``final_evaluations`` evaluations.
 
     Raises:
-        ValueError: when no path exists, or nothing readable was found.
+        ValueError: when no path exists, nothing readable was found, or
+            ``final_evaluations`` is not an integer >= 1.
     """
+    require_int_at_least("final_evaluations", final_evaluations, 1)
     missing = [str(p) for p in paths if not Path(p).exists()]
     if missing:
         raise ValueError(f"no such run or sweep directory: {', '.join(missing)}")
@@ -118,6 +149,7 @@ def load_runs(paths: list[Path]) -> tuple[list[RunRecord], list[tuple[Path, str]
         if record is None:
             skipped.append((d, reason))
         else:
+            record.final_evaluations = final_evaluations
             runs.append(record)
     if not runs:
         detail = "; ".join(f"{p}: {r}" for p, r in skipped) or "no run directories found"

@@ -30,6 +30,11 @@ from polyrl.reporting.method_names import display_name
 from polyrl.reporting.methods import group_by_method, is_polyrl
 from polyrl.reporting.outputs import save, write_csv
 from polyrl.reporting.run_records import RunRecord
+from polyrl.reporting.secondary_comparisons import (
+    ACROSS_TASKS,
+    ComparisonInterval,
+    comparison_role,
+)
 from polyrl.reporting.statistics import (
     BOOTSTRAP_REPS,
     interval_estimates,
@@ -93,19 +98,22 @@ def suite_aggregate_section(
     out: Path,
     seed: int = 0,
     thresholds: dict[str, SuccessThreshold | None] | None = None,
-) -> dict[str, tuple[float, float, float]]:
+    primary: tuple[str, str] | None = None,
+) -> tuple[dict[str, tuple[float, float, float]], list[ComparisonInterval]]:
     """The across-tasks section of a report of several tasks: the normalized-score table,
     the interval-estimate and performance-profile figures, and each PolyRL method's
     probability of improvement over the best baseline (on a task with a success threshold,
     ``thresholds``, a pair of runs that both failed it ties); their CSVs into ``out``.
+    ``primary``, the suite's declared pair, marks its row primary where the best baseline
+    makes that pair; every other is secondary.
 
     Returns:
-        PolyRL method -> (P(method > best baseline), CI low, CI high); empty when there is
-        no PolyRL method or no baseline.
+        PolyRL method -> (P(method > best baseline), CI low, CI high), empty when there is
+        no PolyRL method or no baseline; and each interval the section gives.
     """
     scores, ranges, tasks, left_out = normalized_scores(by_task)
     if len(tasks) < 2 or not scores:
-        return {}
+        return {}, []
     _introduction(doc, ranges, left_out, out)
     point, ci = interval_estimates(scores, _summary, seed)
     # rliable's create_performance_profile draws from numpy's global random state unseeded;
@@ -117,7 +125,7 @@ def suite_aggregate_section(
     _interval_figure(doc, point, ci, methods, colours, out, len(tasks))
     _profile_figure(doc, profiles, profile_cis, methods, colours, out, len(tasks))
     failures = _failures(by_task, scores, tasks, thresholds or {})
-    return _against_best_baseline(doc, by_task, scores, failures, point, out, seed)
+    return _against_best_baseline(doc, by_task, scores, failures, point, out, seed, primary)
 
 
 def _failures(
@@ -331,7 +339,7 @@ def _profile(s: np.ndarray) -> np.ndarray:
     return np.count_nonzero(s.reshape(-1, 1) > THRESHOLDS, axis=0) / s.size
 
 
-def _against_best_baseline(doc, by_task, scores, failures, point, out, seed):
+def _against_best_baseline(doc, by_task, scores, failures, point, out, seed, primary):
     first = {
         label: runs[0]
         for task_runs in by_task.values()
@@ -340,7 +348,7 @@ def _against_best_baseline(doc, by_task, scores, failures, point, out, seed):
     polyrl = [m for m in scores if is_polyrl(first[m])]
     baselines = [m for m in scores if m not in polyrl]
     if not polyrl or not baselines:
-        return {}
+        return {}, []
     best = max(baselines, key=lambda m: point[m][0])
     # A PolyRL form on DDPG against a SAC baseline compares learners as much as
     # exploration, so each form also meets the best baseline on its own learner.
@@ -364,11 +372,13 @@ def _against_best_baseline(doc, by_task, scores, failures, point, out, seed):
         (m, b): pair_counts(scores[m], scores[b], failures[m], failures[b], RELATIVE_TOLERANCE)
         for m, b, _ in pairs
     }
+    roles = {(m, b): comparison_role(m, b, primary) for m, b, _ in pairs}
     write_csv(
         out / "probability_of_improvement_over_best_baseline.csv",
         ["polyrl_method", "baseline", "which", "p", "ci_low", "ci_high", "pairs",
-         "both_fail_pairs", "tie_pairs"],
-        [[m, b, which, *estimates[(m, b)], *counts[(m, b)]] for m, b, which in pairs],
+         "both_fail_pairs", "tie_pairs", "comparison"],
+        [[m, b, which, *estimates[(m, b)], *counts[(m, b)], roles[(m, b)]]
+         for m, b, which in pairs],
     )  # fmt: skip
     doc.paragraph(
         f"The best baseline by normalized IQM is {best}; where a PolyRL method's learner "
@@ -377,14 +387,16 @@ def _against_best_baseline(doc, by_task, scores, failures, point, out, seed):
         "averaged over the tasks (0.5: no difference), with its 95% stratified bootstrap CI; "
         "on each task a pair of runs that both failed its success threshold, or whose "
         "scores lie within the tolerance, counts one half, and the last two columns say "
-        "how many of the pairs, over every task, did:"
+        "how many of the pairs, over every task, did. The best baseline is chosen on the "
+        "same runs it is then compared with, which favours it: these comparisons are "
+        "secondary (a pair the suite file declared primary before the runs is marked so):"
     )
     rows = []
     for m, b, which in pairs:
         p, lo, hi = estimates[(m, b)]
         n, both, ties = counts[(m, b)]
         rows.append(
-            [m, b, which, marked_p(p, n, both), f"[{lo:.2f}, {hi:.2f}]",
+            [m, b, which, roles[(m, b)], marked_p(p, n, both), f"[{lo:.2f}, {hi:.2f}]",
              f"{both} of {n} pairs", f"{ties} of {n} pairs"]
         )  # fmt: skip
     doc.table(
@@ -392,6 +404,7 @@ def _against_best_baseline(doc, by_task, scores, failures, point, out, seed):
             "PolyRL method",
             "baseline",
             "which",
+            "comparison",
             "P(PolyRL > baseline)",
             "95% CI",
             "both fail",
@@ -400,4 +413,8 @@ def _against_best_baseline(doc, by_task, scores, failures, point, out, seed):
         rows,
         "probability_of_improvement_over_best_baseline.csv",
     )
-    return {m: estimates[(m, best)] for m in sorted(polyrl)}
+    intervals = [
+        ComparisonInterval(ACROSS_TASKS, m, b, *estimates[(m, b)], roles[(m, b)])
+        for m, b, _ in pairs
+    ]
+    return {m: estimates[(m, best)] for m in sorted(polyrl)}, intervals

@@ -21,7 +21,12 @@ from polyrl.reporting.estimators import pair_counts
 from polyrl.reporting.exploration_section import exploration_figures
 from polyrl.reporting.methods import group_by_method, is_studied
 from polyrl.reporting.outputs import save, task_slug, write_csv
-from polyrl.reporting.run_records import RunRecord
+from polyrl.reporting.run_records import RunRecord, final_score_text
+from polyrl.reporting.secondary_comparisons import (
+    PRIMARY,
+    ComparisonInterval,
+    comparison_role,
+)
 from polyrl.reporting.statistics import (
     Aggregate,
     aggregate,
@@ -43,22 +48,33 @@ def task_section(
     runs: list[RunRecord],
     out: Path,
     threshold: SuccessThreshold | None = None,
-) -> None:
-    """Add the section of ``task`` (every run of it in ``runs``) to ``doc``; its figures
-    and CSVs into ``out``. ``threshold``, where the task has one
-    (``polyrl.reporting.success``), counts the seeds that reached it and makes a pair of
-    runs that both failed a tie in the probability of improvement."""
+    *,
+    final_evaluations: int = 1,
+    primary: tuple[str, str] | None = None,
+    level: int = 2,
+) -> list[ComparisonInterval]:
+    """Add the section of ``task`` (every run of it in ``runs``) to ``doc``, under a
+    heading of ``level``; its figures and CSVs into ``out``. ``threshold``, where the task
+    has one (``polyrl.reporting.success``), counts the seeds that reached it and makes a
+    pair of runs that both failed a tie in the probability of improvement. A run's final
+    score is the mean of its last ``final_evaluations`` evaluations (``RunRecord``).
+    ``primary``, the suite's declared pair where this task is pooled in it, marks that
+    pair's row of the probability of improvement primary; every other row is secondary.
+
+    Returns:
+        the section's intervals of the probability of improvement, each with its role.
+    """
     slug = task_slug(task)
-    doc.heading(task)
+    doc.heading(task, level)
     methods = group_by_method(runs)
     compared = {label: [r for r in rs if not r.idle] for label, rs in methods.items()}
     compared = {label: rs for label, rs in compared.items() if rs}
     seeds = {label: len(rs) for label, rs in sorted(methods.items())}
     doc.paragraph("Seeds per method: " + ", ".join(f"{k}: {v}" for k, v in seeds.items()) + ".")
     _not_compared(doc, runs)
-    _success_rule(doc, threshold)
+    _success_rule(doc, threshold, final_evaluations)
     _learning_curves(doc, task, slug, methods, out)
-    aggs = _final_returns(doc, slug, methods, out, threshold)
+    aggs = _final_returns(doc, slug, methods, out, threshold, final_evaluations)
     accounting_table(doc, slug, methods, out)
     if compared:  # the compared runs' own aggregates: a method may have idle runs too
         _interpretation(doc, {
@@ -67,8 +83,9 @@ def task_section(
             for label, rs in compared.items()
         })  # fmt: skip
     _no_seed_reached(doc, compared, threshold)
-    _probability_of_improvement(doc, slug, compared, out, threshold)
+    intervals = _probability_of_improvement(doc, task, slug, compared, out, threshold, primary)
     exploration_figures(doc, task, slug, methods, out)
+    return intervals
 
 
 def _not_compared(doc: Document, runs: list[RunRecord]) -> None:
@@ -83,7 +100,9 @@ def _not_compared(doc: Document, runs: list[RunRecord]) -> None:
     doc.bullets([f"{label}: {n} run(s): {fact}" for (label, fact), n in sorted(idle.items())])
 
 
-def _success_rule(doc: Document, threshold: SuccessThreshold | None) -> None:
+def _success_rule(
+    doc: Document, threshold: SuccessThreshold | None, final_evaluations: int
+) -> None:
     """What reaching the goal means on this task, and what the comparisons make of it."""
     if threshold is None:
         doc.paragraph(
@@ -93,10 +112,16 @@ def _success_rule(doc: Document, threshold: SuccessThreshold | None) -> None:
             f"({RELATIVE_TOLERANCE:g} times the range of final returns)."
         )
         return
+    final = (
+        "at the final evaluation when its final evaluation return (the mean over the "
+        "evaluation's episodes) meets it"
+        if final_evaluations == 1
+        else f"at its final score when its final score ({final_score_text(final_evaluations)}, "
+        "each the mean over the evaluation's episodes) meets it"
+    )
     doc.paragraph(
         f"Success threshold: {threshold.describe()} ({threshold.why}). A seed reached it "
-        "at the final evaluation when its final evaluation return (the mean over the "
-        "evaluation's episodes) meets it, and in training when the mean return of the "
+        f"{final}, and in training when the mean return of the "
         "training episodes ended in one logging interval did (exact where every reward is "
         "0 or 1 and the threshold is return > 0; else a lower bound). In the probability "
         "of improvement, a pair of runs that both failed (neither reached it at the final "
@@ -175,6 +200,7 @@ def _final_returns(
     methods: dict[str, list[RunRecord]],
     out: Path,
     threshold: SuccessThreshold | None,
+    final_evaluations: int,
 ) -> dict[str, Aggregate]:
     """The table of final returns (IQM with its 95% CI, median, mean, and the seeds that
     reached the task's success threshold at the final evaluation and in training) and its
@@ -212,7 +238,10 @@ def _final_returns(
          "reached_final", "reached_training"],
         rows,
     )  # fmt: skip
-    doc.paragraph("Final evaluation return (the last evaluation of each run):")
+    if final_evaluations == 1:
+        doc.paragraph("Final evaluation return (the last evaluation of each run):")
+    else:
+        doc.paragraph(f"Final score ({final_score_text(final_evaluations)} of each run):")
     doc.table(
         ["method", "seeds", "budget (env steps)", "IQM", "IQM 95% CI", "median", "mean",
          "final evaluation", "training"],
@@ -259,15 +288,20 @@ def _interpretation(doc: Document, aggs: dict[str, Aggregate]) -> None:
 
 def _probability_of_improvement(
     doc: Document,
+    task: str,
     slug: str,
     methods: dict[str, list[RunRecord]],
     out: Path,
     threshold: SuccessThreshold | None,
-) -> None:
-    """P(method under study > baseline) on final returns, with its 95% CI, for each pair,
-    and how many of the pairs of runs behind it both failed or tied: a table and its CSV;
-    nothing where the task has no method under study (a PolyRL form or VIME,
-    ``is_studied``) or no baseline."""
+    primary: tuple[str, str] | None,
+) -> list[ComparisonInterval]:
+    """P(method under study > baseline) on final scores, with its 95% CI, for each pair,
+    each marked primary or secondary (``primary``), and how many of the pairs of runs
+    behind it both failed or tied: a table and its CSV; nothing where the task has no
+    method under study (a PolyRL form or VIME, ``is_studied``) or no baseline.
+
+    Returns:
+        each pair's interval."""
     polyrl = sorted(lbl for lbl in methods if is_studied(methods[lbl][0]))
     baselines = sorted(lbl for lbl in methods if lbl not in polyrl)
     tol = tolerance([r for rs in methods.values() for r in rs])
@@ -284,27 +318,39 @@ def _probability_of_improvement(
                 np.reshape(x, (-1, 1)), np.reshape(y, (-1, 1)),
                 fx.reshape(-1, 1), fy.reshape(-1, 1), tol,
             )  # fmt: skip
-            poi_rows.append([p, b, est, lo, hi, pairs, both, ties, tol])
+            role = comparison_role(p, b, primary)
+            poi_rows.append([p, b, est, lo, hi, pairs, both, ties, tol, role])
     if not poi_rows:
-        return
+        return []
     write_csv(
         out / f"{slug}_probability_of_improvement.csv",
         ["polyrl_method", "baseline", "p", "ci_low", "ci_high", "pairs", "both_fail_pairs",
-         "tie_pairs", "tolerance"],
+         "tie_pairs", "tolerance", "comparison"],
         poi_rows,
     )  # fmt: skip
+    roles = (
+        "The pair the suite file declared before the runs is primary (its own section "
+        "gives it first); every other is secondary (see Secondary comparisons)"
+        if any(row[-1] == PRIMARY for row in poi_rows)
+        else "Each is secondary (see Secondary comparisons)"
+    )
     doc.paragraph(
         "Probability that a run of the method under study (a PolyRL form, or VIME) ends "
         "above a run of the baseline (0.5: no difference), with its 95% bootstrap CI; a "
         "pair of runs that both failed the success threshold, or whose final returns lie "
-        "within the tolerance, counts one half, and the last two columns say how many pairs did:"
+        "within the tolerance, counts one half, and the last two columns say how many pairs "
+        f"did. {roles}:"
     )
     doc.table(
-        ["PolyRL method", "baseline", "P(PolyRL > baseline)", "95% CI", "both fail", "ties"],
+        ["PolyRL method", "baseline", "comparison", "P(PolyRL > baseline)", "95% CI",
+         "both fail", "ties"],
         [
-            [p, b, marked_p(e, pairs, both), f"[{lo:.2f}, {hi:.2f}]",
+            [p, b, role, marked_p(e, pairs, both), f"[{lo:.2f}, {hi:.2f}]",
              "-" if threshold is None else f"{both} of {pairs} pairs", f"{ties} of {pairs} pairs"]
-            for p, b, e, lo, hi, pairs, both, ties, _ in poi_rows
+            for p, b, e, lo, hi, pairs, both, ties, _, role in poi_rows
         ],
         f"{slug}_probability_of_improvement.csv",
     )  # fmt: skip
+    return [
+        ComparisonInterval(task, p, b, e, lo, hi, role) for p, b, e, lo, hi, *_, role in poi_rows
+    ]
