@@ -96,7 +96,7 @@ def test_seeds_and_steps_overrides_replace_the_budgets():
 @pytest.mark.parametrize(
     ("call", "message"),
     [
-        (lambda: load_suite("sprase"), "unknown suite 'sprase'; did you mean 'sparse'?"),
+        (lambda: load_suite("sprase"), "unknown suite 'sprase'; did you mean 'sparse'"),
         (lambda: load_suite("dense", "tiny"), "suite 'dense': unknown budget 'tiny'"),
         (lambda: load_suite("dense", seeds=0), "--seeds must be an integer >= 1, got 0"),
         (lambda: load_suite("dense", steps=-5), "--steps must be an integer >= 1, got -5"),
