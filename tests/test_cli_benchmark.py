@@ -125,3 +125,57 @@ def test_a_row_of_runs_csv_trains_the_same_run_again(tmp_path, capsys, monkeypat
     ]
     assert main(bad) == 2
     assert "unknown run" in capsys.readouterr().err and not (tmp_path / "x").exists()
+
+
+# A suite of two tiny tasks whose [report] declares how its report reads the runs.
+DECLARED_SUITE = """
+env = ["Pendulum-v1", "MountainCarContinuous-v0"]
+[budget.small]
+seeds = 2
+preset = "fast"
+steps = 300
+eval_every = 100
+eval_episodes = 1
+eval_max_steps = 40
+log_every = 100
+learning_starts = 50
+train_every = 50
+checkpoint_every = 300
+[budget.small.agent]
+hidden_sizes = [16, 16]
+batch_size = 16
+[report]
+final_evaluations = 2
+primary = { method = "polyrl-2021 + ddpg", against = "gaussian + ddpg" }
+apart = ["MountainCarContinuous-v0"]
+[[part]]
+name = "ddpg"
+[part.grid]
+explorer = ["polyrl-2021", "gaussian"]
+"""
+
+
+@pytest.mark.slow
+def test_benchmark_reports_the_suite_as_its_report_table_declares(tmp_path, capsys, monkeypatch):
+    import csv
+
+    from polyrl.experiments import suites
+
+    monkeypatch.setattr(suites, "SUITE_DIR", tmp_path / "suites")
+    (tmp_path / "suites").mkdir()
+    (tmp_path / "suites" / "declared.toml").write_text(DECLARED_SUITE)
+    out = tmp_path / "study"
+    argv = ["benchmark", "declared", "--out", str(out), "--workers", "1", "--no-progress"]
+    assert main(argv) == 0
+    report = out / "report"
+    md = (report / "report.md").read_text()
+    assert "is the mean of the last 2 evaluations' returns" in md
+    assert md.index("## Primary comparison") < md.index("## Pendulum-v1\n")
+    assert md.index("## Reported apart: the tuning task") < md.index(
+        "### MountainCarContinuous-v0\n"
+    )
+    with open(report / "primary_comparison.csv") as f:
+        assert [r["task"] for r in csv.DictReader(f)] == ["Pendulum-v1", "pooled over 1 task(s)"]
+    with open(report / "runs.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 8 and {r["evaluations_averaged"] for r in rows} == {"2"}

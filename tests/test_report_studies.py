@@ -312,7 +312,7 @@ def test_a_polyrl_form_also_meets_the_best_baseline_on_its_own_learner(tmp_path)
             for method, values in finals_of.items()
             for seed, value in enumerate(values[t])
         ]
-    result = suite_aggregate_section(Document("t"), by_task, tmp_path)
+    result, intervals = suite_aggregate_section(Document("t"), by_task, tmp_path)
     rows = read_csv(tmp_path / "probability_of_improvement_over_best_baseline.csv")
     assert [(r["baseline"], r["which"]) for r in rows] == [
         ("uniform + sac", "best"),
@@ -336,3 +336,9 @@ def test_a_polyrl_form_also_meets_the_best_baseline_on_its_own_learner(tmp_path)
     assert float(rows[0]["p"]) == pytest.approx(direct("polyrl + ddpg", "uniform + sac"))
     assert float(rows[1]["p"]) == pytest.approx(direct("polyrl + ddpg", "pink + ddpg"))
     assert result["polyrl + ddpg"][0] == pytest.approx(float(rows[0]["p"]))
+    # Chosen on the runs it is compared with, and no pair declared: every one secondary.
+    assert [(c.against, c.role) for c in intervals] == [
+        ("uniform + sac", "secondary"),
+        ("pink + ddpg", "secondary"),
+    ]
+    assert {r["comparison"] for r in rows} == {"secondary"}
