@@ -18,22 +18,28 @@ def test_dry_run_lists_the_sparse_suite_and_estimates_from_timed_runs(tmp_path, 
     assert main([*argv, "--workers", "2"]) == 0
     printed = capsys.readouterr().out
     listed = [line for line in printed.splitlines() if "steps  pending" in line]
-    assert len(listed) == 4 * 7 * 5
-    assert any(line.startswith("polyrl_SparseAnt-v0__pink__ddpg__seed=4 ") for line in listed)
-    assert f"140 runs in {out} (dry run: nothing trained)" in printed
-    # One timed run per learner and loop: DDPG in Algorithm 1, DDPG and SAC in the plain loop.
-    rates = re.findall(r"^  (\w+) \+ ([\w-]+) on \S+: ([\d,]+) training env steps/s", printed, re.M)
-    assert {(a, loop) for a, loop, _ in rates} == {
-        ("ddpg", "polyrl-ddpg"),
-        ("ddpg", "off-policy"),
-        ("sac", "off-policy"),
+    assert len(listed) == 4 * 10 * 10  # tasks x methods x seeds
+    assert any(line.startswith("polyrl_SparseAnt-v0__pink__ddpg__seed=9 ") for line in listed)
+    assert f"400 runs in {out} (dry run: nothing trained)" in printed
+    # One timed run per learner, loop and model: DDPG in Algorithm 1, DDPG and SAC in the
+    # plain loop, TRPO, and DDPG and TRPO with VIME's model beside them.
+    rates = re.findall(
+        r"^  ([\w-]+) \+ ([\w-]+)( \+ vime)? on \S+: ([\d,]+) training env steps/s", printed, re.M
+    )
+    assert {(a, loop, vime) for a, loop, vime, _ in rates} == {
+        ("ddpg", "polyrl-ddpg", ""),
+        ("ddpg", "off-policy", ""),
+        ("sac", "off-policy", ""),
+        ("sb3-trpo", "off-policy", ""),
+        ("ddpg", "off-policy", " + vime"),
+        ("sb3-trpo", "off-policy", " + vime"),
     }
-    assert all(float(sps.replace(",", "")) > 0 for _, _, sps in rates)
+    assert all(float(sps.replace(",", "")) > 0 for *_, sps in rates)
     wall = re.search(r"estimated wall time: (?:(\d+) h )?(\d+) min with 2 run\(s\)", printed)
     assert wall is not None
-    # 140 runs of 30,000 steps on two workers: 70 of them took over 40 min on a quiet
-    # 2-core machine (docs/results.md), so half an hour is a safe floor for all 140.
-    assert 60 * int(wall.group(1) or 0) + int(wall.group(2)) >= 30
+    # The 5-seed suite's 140 runs of 30,000 steps took 56 min on two workers of a quiet
+    # 2-core machine (docs/results.md), so an hour is a safe floor for these 400.
+    assert 60 * int(wall.group(1) or 0) + int(wall.group(2)) >= 60
     assert not out.exists()
 
 
@@ -57,32 +63,33 @@ def test_unknown_suite_or_budget_is_refused_in_one_line_and_writes_nothing(tmp_p
 @pytest.mark.slow
 def test_a_tiny_navigation_study_completes_reports_and_resumes(tmp_path, capsys):
     out = tmp_path / "study"
-    # The suite's own maze alone (--task: its 7 methods), with each strategy's coverage
-    # runs; 1500 steps: past learning_starts (1000), so that SAC trains and is compared.
+    # The suite's own maze alone (--task: its 10 methods), with each strategy's coverage
+    # runs; 1500 steps: past learning_starts (1000), so that SAC trains and is compared
+    # (TRPO collects whole rollouts of 2,048 steps, so its runs end there).
     argv = ["benchmark", "navigation", "--task", MAZE_ID, "--seeds", "1", "--steps", "1500"]
     argv += ["--out", str(out)]
     assert main([*argv, "--workers", "2", "--no-progress"]) == 0
     printed = capsys.readouterr().out
-    # 7 training runs and 15 coverage runs (5 strategies alone x 3 seeds; SAC's warm-ups
-    # are not measured alone).
-    assert "7 runs on 1 task(s)" in printed and "22 completed, 0 failed" in printed
+    # 10 training runs and 15 coverage runs (5 walks alone x 3 seeds; SAC's warm-ups, TRPO
+    # and VIME's bonus are not measured alone).
+    assert "10 runs on 1 task(s)" in printed and "25 completed, 0 failed" in printed
     states = {s.name: s.state for s in SweepStore(out).states()}
     training = {k: v for k, v in states.items() if not k.startswith("coverage__")}
-    assert len(training) == 7 and set(states.values()) == {"completed"}
+    assert len(training) == 10 and set(states.values()) == {"completed"}
     md = (out / "report" / "report.md").read_text()
     assert md.index("Benchmark suite navigation") < md.index("## polyrl/Maze2D-v0")
     command = "polyrl benchmark navigation --budget small --task polyrl/Maze2D-v0 --seeds 1"
     assert command + " --steps 1500" in md
     assert "PointMaze" not in md.split("Command:")[1]  # the other mazes' runs are not its
     goal = (out / "report" / "polyrl_Maze2D-v0_goal_episodes.csv").read_text().splitlines()
-    assert goal[0] == "method,seed,episodes,goal_episodes" and len(goal) == 1 + 7
+    assert goal[0] == "method,seed,episodes,goal_episodes" and len(goal) == 1 + 10
     # SAC with the PolyRL warm-up is a PolyRL form, compared with SAC's uniform warm-up.
     assert "| warmup + sac (strategy=polyrl-2021) | warmup + sac (strategy=uniform) |" in md
     # Each strategy alone on the maze ([coverage]): its free cells visited, from the layout.
     assert "free cells visited (of 32)" in md
     # The same command again trains nothing and reports again.
     assert main([*argv, "--workers", "2", "--no-progress"]) == 0
-    assert "(22 skipped as already done)" in capsys.readouterr().out
+    assert "(25 skipped as already done)" in capsys.readouterr().out
 
 
 @pytest.mark.slow

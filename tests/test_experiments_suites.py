@@ -9,6 +9,7 @@ import pytest
 
 from polyrl.experiments import suites
 from polyrl.experiments.estimate import Job, LearnerRate, estimate_job, makespan
+from polyrl.experiments.study import coverage_points
 from polyrl.experiments.suites import budget_names, load_suite, suite_names
 
 DDPG_STRATEGIES = {"polyrl", "polyrl-2021", "gaussian", "ou", "pink"}
@@ -59,9 +60,15 @@ def test_each_suite_runs_every_strategy_with_ddpg_and_sac_with_either_warm_up(na
     }
     if budget == "paper":  # gSDE with SB3's SAC: too costly for the small budget
         expected |= {(t, "gsde", "sb3-sac", None) for t in TASKS[name]}
+    if name != "dense":  # VIME, the seed paper's baseline, on TRPO and on DDPG; TRPO alone
+        expected |= {
+            (t, e, a, None) for t in TASKS[name] for e, a in
+            (("none", "sb3-trpo"), ("vime", "sb3-trpo"), ("vime", "ddpg"))
+        }  # fmt: skip
     counts = methods(suite.runs)
     assert set(counts) == expected
-    assert set(counts.values()) == {suite.seeds} and suite.seeds >= 5
+    # Ten seeds where exploration decides the result, five on the dense tasks.
+    assert set(counts.values()) == {suite.seeds} and suite.seeds == (5 if name == "dense" else 10)
     assert len({r.name for r in suite.runs}) == len(suite.runs) == len(expected) * suite.seeds
     assert {r.config.loop.seed for r in suite.runs} == set(range(suite.seeds))
 
@@ -88,7 +95,7 @@ def test_budgets_size_every_run_alike_and_paper_keeps_the_paper_numbers():
 
 def test_seeds_and_steps_overrides_replace_the_budgets():
     suite = load_suite("navigation", "small", seeds=2, steps=1500)
-    assert suite.seeds == 2 and len(suite.runs) == 7 * 3 * 2  # 7 methods, 3 mazes
+    assert suite.seeds == 2 and len(suite.runs) == 10 * 3 * 2  # 10 methods, 3 mazes
     assert {r.config.loop.steps for r in suite.runs} == {1500}
     assert {r.config.loop.eval_every for r in suite.runs} == {10_000}  # the budget's own
 
@@ -318,30 +325,45 @@ def test_select_runs_keeps_the_named_runs_and_refuses_an_unknown_one():
         suites.select_runs(suite, [name + "x"])
 
 
-@pytest.mark.parametrize("name", ["dense", "sparse", "navigation"])
-def test_small_budgets_take_values_the_tuning_study_tried_and_paper_budgets_the_defaults(name):
-    tried = Counter()
-    for r in load_suite("sensitivity-sparse").runs:
-        tried[
-            (r.config.loop.explorer, getattr(r.config.explorer, SCALE[r.config.loop.explorer]))
-        ] += 1
-    small = {}
+# The study each suite's small budget takes its values from.
+TUNED_BY = {"dense": "sensitivity-sparse", "sparse": "tuning-sparse", "navigation": "tuning-sparse"}
+
+
+def _configuration(run) -> tuple[str, str, tuple[float, ...]]:
+    """(strategy, learner, the values of the settings a tuning study varies)."""
+    explorer, params = run.config.loop.explorer, run.config.explorer
+    if explorer == "polyrl":
+        values = (params.persistence_length, params.step_size)
+    else:
+        values = (getattr(params, TUNED_SCALE[explorer]),)
+    return explorer, run.config.loop.agent, values
+
+
+@pytest.mark.parametrize("name", sorted(TUNED_BY))
+def test_small_budgets_take_a_configuration_their_tuning_study_tried_paper_the_defaults(name):
+    study = load_suite(TUNED_BY[name]).runs
+    tried = {_configuration(r) for r in study}
+    angles = {
+        r.config.explorer.angle_mean for r in study if r.config.loop.explorer == "polyrl-2021"
+    }
+    small: dict[tuple[str, str], set] = {}
     for r in load_suite(name, "small").runs:
-        if r.config.loop.explorer in SCALE:
-            small.setdefault(r.config.loop.explorer, set()).add(
-                getattr(r.config.explorer, SCALE[r.config.loop.explorer])
+        if r.config.loop.explorer in TUNED_SCALE:
+            small.setdefault((r.config.loop.explorer, r.config.loop.agent), set()).add(
+                _configuration(r)
             )
-        elif getattr(r.config.explorer, "strategy", None) == "polyrl-2021":  # SAC's PolyRL warm-up
-            assert r.config.explorer.params["angle_mean"] in {
-                v for (s, v) in tried if s == "polyrl-2021"
-            }
-    assert set(small) == set(SCALE)
-    for strategy, values in small.items():
-        (value,) = values  # one value per strategy, on every task and seed
-        assert (strategy, value) in tried
-    paper = load_suite(name, "paper")
-    b0 = {r.config.explorer.step_size for r in paper.runs if r.config.loop.explorer == "polyrl"}
+        elif getattr(r.config.explorer, "strategy", None) == "polyrl-2021":  # SAC's warm-up
+            assert r.config.explorer.params["angle_mean"] in angles
+    vime = set() if name == "dense" else {("vime", "ddpg"), ("vime", "sb3-trpo")}
+    assert set(small) == {(s, "ddpg") for s in SCALE} | vime
+    for configurations in small.values():
+        (configuration,) = configurations  # one per method, on every task and seed
+        assert configuration in tried
+    paper = load_suite(name, "paper").runs
+    b0 = {r.config.explorer.step_size for r in paper if r.config.loop.explorer == "polyrl"}
     assert b0 == {0.0004}  # the paper's own
+    eta = {r.config.explorer.eta for r in paper if r.config.loop.explorer == "vime"}
+    assert eta == (set() if name == "dense" else {0.001})  # VIME's own
 
 
 def test_a_budget_takes_its_included_settings_under_its_own_values(tmp_path, monkeypatch):
@@ -372,18 +394,25 @@ def test_a_budget_takes_its_included_settings_under_its_own_values(tmp_path, mon
         load_suite("mine")
 
 
-def test_the_three_suites_state_the_tuned_values_once():
-    # the dense, sparse and navigation suites take them from one file, not three copies
-    for name in ("dense", "sparse", "navigation"):
+def test_the_suites_state_the_tuned_values_once():
+    # Each suite takes them from one file, not a copy of its own: the dense suite the
+    # earlier study's (its committed results reproduce), sparse and navigation the later.
+    included = {"dense": "tuned-small", "sparse": "tuning-sparse", "navigation": "tuning-sparse"}
+    for name, settings in included.items():
         text = suites.suite_path(name).read_text()
-        assert 'include = ["tuned-small"]' in text and "sigma" not in text
-    gaussian = {
-        r.config.explorer.sigma
-        for name in ("dense", "sparse", "navigation")
+        assert f'include = ["{settings}"]' in text and "sigma" not in text
+    sigma = {
+        (name, r.config.loop.explorer): r.config.explorer.sigma
+        for name in included
         for r in load_suite(name).runs
-        if r.config.loop.explorer == "gaussian"
+        if r.config.loop.explorer in ("gaussian", "ou", "pink")
     }
-    assert gaussian == {0.4}
+    assert sigma == {
+        ("dense", "gaussian"): 0.4, ("dense", "ou"): 0.6, ("dense", "pink"): 0.3,
+        **{(n, "gaussian"): 0.4 for n in ("sparse", "navigation")},
+        **{(n, "ou"): 1.2 for n in ("sparse", "navigation")},
+        **{(n, "pink"): 0.6 for n in ("sparse", "navigation")},
+    }  # fmt: skip
 
 
 def test_a_suite_s_tasks_can_be_chosen_and_an_unknown_one_is_refused():
@@ -393,11 +422,11 @@ def test_a_suite_s_tasks_can_be_chosen_and_an_unknown_one_is_refused():
     medium = "gymnasium_robotics:PointMaze_Medium-v3"
     suite = select_tasks(load_suite("navigation", "small"), [medium])
     assert suite.envs == [medium] and {r.config.loop.env for r in suite.runs} == {medium}
-    assert len(suite.runs) == 7 * 5
+    assert len(suite.runs) == 10 * 10  # 10 methods, 10 seeds
     assert study_command(suite, None)[5:7] == ["--task", medium]
-    # Its study directory holds its 35 runs and 15 coverage runs (5 strategies x 3 seeds).
+    # Its study directory holds its 100 runs and 15 coverage runs (5 walks x 3 seeds).
     names = study_run_names(suite)
-    assert len(names) == 35 + 15 and all("PointMaze_Medium" in n for n in names)
+    assert len(names) == 100 + 15 and all("PointMaze_Medium" in n for n in names)
     with pytest.raises(ValueError, match=r"unknown task .*did you mean 'gymnasium_robotics:Po"):
         select_tasks(load_suite("navigation", "small"), ["gymnasium_robotics:PointMaze_Medim-v3"])
 
@@ -477,3 +506,18 @@ def test_a_suite_s_report_table_names_its_methods_as_the_report_labels_them(tmp_
     suite = load_suite("mine")
     assert suite.report.primary == ("polyrl + ddpg", "gaussian + ddpg (sigma=0.3)")
     assert suite.report.apart == ("Pendulum-v1",) and suite.report.final_evaluations == 2
+
+
+def test_a_study_measures_each_walk_alone_and_not_a_bonus_or_a_policy():
+    # The navigation suite runs VIME (a bonus on the rewards), TRPO with no strategy and
+    # SAC's warm-ups beside the five walks: only the walks have a coverage of their own.
+    suite = load_suite("navigation")
+    points = coverage_points(suite.runs, suite.coverage_steps, suite.coverage_seeds)
+    assert {p.config.explorer for p in points} == {
+        "polyrl",
+        "polyrl-2021",
+        "gaussian",
+        "ou",
+        "pink",
+    }
+    assert len(points) == len(suite.envs) * 5 * suite.coverage_seeds

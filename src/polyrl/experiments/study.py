@@ -21,8 +21,9 @@ from polyrl.settings.explore_config import ExploreConfig
 from polyrl.settings.schema import explorer_params
 
 # Strategies that have no walk of their own to measure: a warm-up is another strategy's
-# walk, gSDE lives inside SAC's policy, none does nothing.
-NOT_MEASURED = ("warmup", "gsde", "none")
+# walk, gSDE lives inside SAC's policy, VIME is a bonus on the learner's rewards (its
+# actions are its inner noise's), none does nothing.
+NOT_MEASURED = ("warmup", "gsde", "vime", "none")
 COVERAGE_PREFIX = "coverage"
 
 
