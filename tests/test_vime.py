@@ -75,10 +75,10 @@ def _random_posterior(key: jax.Array, sizes: tuple[int, ...]) -> vime.Posterior:
 # ---- the Gaussians' KL -------------------------------------------------------------------
 
 
-def test_the_closed_form_kl_matches_a_monte_carlo_estimate():
-    # Five coordinates of two arbitrary diagonal Gaussians; KL = E_q[log q - log p] from
-    # 400,000 draws of q. Tolerance: 4 standard errors of that mean (a 6e-5 chance of a
-    # false alarm for a correct formula), the standard error measured from the draws.
+def kl_and_its_monte_carlo() -> tuple[float, float, float]:
+    """(closed-form KL, its Monte Carlo estimate, that estimate's standard error) for five
+    coordinates of two arbitrary diagonal Gaussians; KL = E_q[log q - log p] from 400,000
+    draws of q."""
     rng = np.random.default_rng(3)
     m1, m2 = rng.normal(size=5), rng.normal(size=5)
     s1, s2 = rng.uniform(0.3, 2.0, size=5), rng.uniform(0.3, 2.0, size=5)
@@ -89,7 +89,13 @@ def test_the_closed_form_kl_matches_a_monte_carlo_estimate():
         return np.sum(-0.5 * ((x - m) / s) ** 2 - np.log(s) - 0.5 * math.log(2 * math.pi), 1)
 
     log_ratio = log_density(m1, s1) - log_density(m2, s2)
-    estimate, se = log_ratio.mean(), log_ratio.std() / math.sqrt(len(log_ratio))
+    return closed, float(log_ratio.mean()), float(log_ratio.std() / math.sqrt(len(log_ratio)))
+
+
+def test_the_closed_form_kl_matches_a_monte_carlo_estimate():
+    # Tolerance: 4 standard errors of the Monte Carlo mean (a 6e-5 chance of a false
+    # alarm for a correct formula), the standard error measured from the draws.
+    closed, estimate, se = kl_and_its_monte_carlo()
     assert closed > 0.5  # far apart: a KL that MC can tell from 0
     assert abs(closed - estimate) < 4 * se, (closed, estimate, se)
 
@@ -112,31 +118,30 @@ def test_the_kl_of_nearby_gaussians_keeps_its_digits():
 # ---- the Hessian and the second-order IG --------------------------------------------------
 
 
-def test_the_diagonal_hessian_matches_jax_hessian_of_the_kl():
-    # KL[q(φ') ‖ q(φ)] in φ' at φ' = φ on a BNN of widths (2, 3, 2): 34 parameters.
-    # Tolerance: float32 second derivatives, 1e-4 relative on the diagonal; every
-    # off-diagonal entry below 1e-6 of the largest diagonal one (it is 0 exactly).
+def hessian_and_its_formula() -> tuple[np.ndarray, np.ndarray, int]:
+    """(jax.hessian of KL[q(φ') ‖ q(φ)] in φ' at φ' = φ, the diagonal formula's values, the
+    number of μ entries) on a BNN of widths (2, 3, 2): 34 parameters."""
     old = _random_posterior(jax.random.key(5), (2, 3, 2))
     flat, unravel = ravel_pytree(old)
     hessian = jax.jit(jax.hessian(lambda v: vime.kl_posteriors(unravel(v), old)))(flat)
     formula, _ = ravel_pytree(vime.kl_hessian_diagonal(old))
-    hessian, formula = np.asarray(hessian), np.asarray(formula)
+    return np.asarray(hessian), np.asarray(formula), ravel_pytree(old.mu)[0].size
+
+
+def test_the_diagonal_hessian_matches_jax_hessian_of_the_kl():
+    # Tolerance: float32 second derivatives, 1e-4 relative on the diagonal; every
+    # off-diagonal entry below 1e-6 of the largest diagonal one (it is 0 exactly).
+    hessian, formula, n_mu = hessian_and_its_formula()
     np.testing.assert_allclose(np.diag(hessian), formula, rtol=1e-4)
     off = hessian - np.diag(np.diag(hessian))
     assert np.abs(off).max() <= 1e-6 * formula.max()
     # Both kinds of entry are there and differ: H_ρ is not H_μ.
-    n_mu = ravel_pytree(old.mu)[0].size
     assert not np.allclose(formula[:n_mu], formula[n_mu:])
 
 
-def test_the_second_order_ig_tends_to_the_exact_kl_as_the_step_shrinks(trained, pool):
-    # The exact KL after the step φ - λ H⁻¹ g against (λ² / 2) Σ g² / H, on the fresh
-    # model (a large gradient). The KL is exactly quadratic in μ and cubic terms come from
-    # ρ alone, so the ratio is 1 + O(λ) with a small constant: |ratio - 1| must fall with
-    # λ about in proportion (each within a factor 2 of error / λ at the largest step) and
-    # be below 1e-4 at λ = 1. Smaller steps reach float32's floor (~1e-5 relative, the
-    # softplus difference of two nearby ρ), so the sequence stops there. A wrong H would
-    # leave the ratio at a constant away from 1.
+def gains_at_steps(trained, pool, steps: tuple[float, ...]) -> list[tuple[float, float]]:
+    """(second-order IG, exact KL after the step φ - λ H⁻¹ g) of the pool's first
+    transition on the fresh model, for each λ of ``steps``."""
     fresh, state, _ = trained
     post = fresh.posterior
 
@@ -147,10 +152,20 @@ def test_the_second_order_ig_tends_to_the_exact_kl_as_the_step_shrinks(trained, 
         exact = vime.kl_posteriors(vime.newton_step(post, grad, lam), post)
         return vime.second_order_gain(post, grad, lam), exact
 
+    return [tuple(float(v) for v in both(jnp.float32(lam))) for lam in steps]
+
+
+def test_the_second_order_ig_tends_to_the_exact_kl_as_the_step_shrinks(trained, pool):
+    # The exact KL after the step φ - λ H⁻¹ g against (λ² / 2) Σ g² / H, on the fresh
+    # model (a large gradient). The KL is exactly quadratic in μ and cubic terms come from
+    # ρ alone, so the ratio is 1 + O(λ) with a small constant: |ratio - 1| must fall with
+    # λ about in proportion (each within a factor 2 of error / λ at the largest step) and
+    # be below 1e-4 at λ = 1. Smaller steps reach float32's floor (~1e-5 relative, the
+    # softplus difference of two nearby ρ), so the sequence stops there. A wrong H would
+    # leave the ratio at a constant away from 1.
     steps = (10.0, 3.0, 1.0)
     errors = []
-    for lam in steps:
-        approx, exact = (float(v) for v in both(jnp.float32(lam)))
+    for approx, exact in gains_at_steps(trained, pool, steps):
         assert approx > 0 and exact > 0
         errors.append(abs(exact / approx - 1))
     assert errors[-1] < 1e-4, errors
@@ -173,18 +188,26 @@ def test_the_bundles_second_order_and_exact_ig_agree_at_the_default_step(model, 
 # ---- training ----------------------------------------------------------------------------
 
 
+def elbo_above_its_constant(model, trained, pool) -> tuple[float, float]:
+    """The loss on the whole data set above the likelihood's constant, before and after
+    the training call, in the same frame (the pool's statistics) and noise key."""
+    fresh, state, _ = trained
+    framed = fresh._replace(standardizer=state.standardizer)
+    key = jax.random.key(8)
+    floor = N * OBS_DIM * (math.log(PARAMS.likelihood_sd) + 0.5 * math.log(2 * math.pi))
+    before = float(model.elbo(framed, pool.obs, pool.action, pool.next_obs, key)) - floor
+    after = float(model.elbo(state, pool.obs, pool.action, pool.next_obs, key)) - floor
+    return before, after
+
+
 def test_the_elbo_falls_on_a_fixed_data_set(model, trained, pool):
     # The loss on the whole data set, before and after 400 Adam steps, in the same frame
     # (the pool's statistics) and with the same noise key. Most of it is the likelihood's
     # constant N · obs_dim · (log sd + ½ log 2π), which no fit can lower; a working fit
     # more than halves the rest (the KL to the prior of the N(0, 1) init and the misfit);
     # a broken gradient or a lost update leaves it where it was.
-    fresh, state, losses = trained
-    framed = fresh._replace(standardizer=state.standardizer)
-    key = jax.random.key(8)
-    floor = N * OBS_DIM * (math.log(PARAMS.likelihood_sd) + 0.5 * math.log(2 * math.pi))
-    before = float(model.elbo(framed, pool.obs, pool.action, pool.next_obs, key)) - floor
-    after = float(model.elbo(state, pool.obs, pool.action, pool.next_obs, key)) - floor
+    _, state, losses = trained
+    before, after = elbo_above_its_constant(model, trained, pool)
     assert 0 < after < 0.5 * before, (before, after)
     assert losses.shape == (PARAMS.updates_per_batch,)
     assert float(losses[-50:].mean()) < float(losses[:50].mean())
@@ -193,11 +216,9 @@ def test_the_elbo_falls_on_a_fixed_data_set(model, trained, pool):
     np.testing.assert_allclose(state.standardizer.obs_sd, pool.obs.std(0), rtol=1e-5)
 
 
-def test_a_transition_trained_on_gains_less_than_a_new_one(model, trained, pool):
-    # 8 transitions of the training set against 8 from states 4 pool-sds out, where
-    # the model has seen nothing: every new one gains more than every trained one (IG
-    # scales with the input's size and the misfit, so the margin is wide; the medians
-    # differ by far more than the factor of 3 asked).
+def gains_seen_and_new(model, trained, pool) -> tuple[np.ndarray, np.ndarray]:
+    """The IG of 8 transitions of the training set and of 8 from states 4 pool-sds out,
+    where the model has seen nothing."""
     _, state, _ = trained
     key = jax.random.key(9)
     seen = np.asarray(
@@ -205,7 +226,15 @@ def test_a_transition_trained_on_gains_less_than_a_new_one(model, trained, pool)
     )
     far = _dataset(10)
     obs = far.obs[:8] + 4.0 * jnp.sign(far.obs[:8]) * state.standardizer.obs_sd
-    new = np.asarray(model.second_order(state, obs, far.action[:8], far.next_obs[:8], key))
+    return seen, np.asarray(model.second_order(state, obs, far.action[:8], far.next_obs[:8], key))
+
+
+def test_a_transition_trained_on_gains_less_than_a_new_one(model, trained, pool):
+    # 8 transitions of the training set against 8 from states 4 pool-sds out, where
+    # the model has seen nothing: every new one gains more than every trained one (IG
+    # scales with the input's size and the misfit, so the margin is wide; the medians
+    # differ by far more than the factor of 3 asked).
+    seen, new = gains_seen_and_new(model, trained, pool)
     assert seen.max() < new.min(), (seen, new)
     assert np.median(new) > 3 * np.median(seen)
 
@@ -237,23 +266,25 @@ def test_the_exact_ig_with_adam_leaves_the_state_as_it_was(trained, pool):
 # ---- the normalizer ----------------------------------------------------------------------
 
 
+def scaled_bonuses(model, scale: float) -> np.ndarray:
+    """The normalized bonuses (15, 32) of fifteen batches of lognormal IG (more than the
+    queue's 10, so old medians leave it), every IG times ``scale``."""
+    rng = np.random.default_rng(12)
+    batches = [jnp.asarray(rng.lognormal(-6, 2, size=32), jnp.float32) for _ in range(15)]
+    queue, out = model.normalizer(), []
+    for ig in batches:
+        bonus, queue = model.normalize(queue, scale * ig)
+        out.append(np.asarray(bonus))
+    return np.stack(out)
+
+
 def test_scaling_every_ig_leaves_the_normalized_bonus_unchanged(model):
     # Fifteen batches (more than the queue's 10, so old medians leave it) of lognormal IG;
     # every IG times c, for a small and a large c. Tolerance: float32 rounding, 1e-5.
-    rng = np.random.default_rng(12)
-    batches = [jnp.asarray(rng.lognormal(-6, 2, size=32), jnp.float32) for _ in range(15)]
-
-    def bonuses(scale: float) -> np.ndarray:
-        queue, out = model.normalizer(), []
-        for ig in batches:
-            bonus, queue = model.normalize(queue, scale * ig)
-            out.append(np.asarray(bonus))
-        return np.stack(out)
-
-    plain = bonuses(1.0)
+    plain = scaled_bonuses(model, 1.0)
     assert np.median(plain[0]) == pytest.approx(1.0, rel=1e-6)  # first batch: its own median
     for c in (1e-3, 37.0):
-        np.testing.assert_allclose(bonuses(c), plain, rtol=1e-5)
+        np.testing.assert_allclose(scaled_bonuses(model, c), plain, rtol=1e-5)
 
 
 def test_the_normalizer_divides_by_the_mean_of_the_last_medians():

@@ -15,10 +15,7 @@ from dataclasses import dataclass
 
 from polyrl.agents.config import DDPGConfig
 from polyrl.checks import require_in_range, require_int_at_least, require_positive
-
-
-def _setting(default: float | int, help_text: str) -> float | int:
-    return dataclasses.field(default=default, metadata={"help": help_text})
+from polyrl.settings.schema import described_field
 
 
 @dataclass(frozen=True)
@@ -32,13 +29,13 @@ class TRPOConfig(DDPGConfig):
     """
 
     # sb3-contrib's n_steps: env steps per rollout (one env), each rollout one policy step.
-    rollout_steps: int = _setting(
+    rollout_steps: int = described_field(
         2048, "TRPO: env steps per rollout, one trust-region step each (SB3's n_steps)"
     )
     # sb3-contrib's gae_lambda: 1 is the Monte Carlo return, 0 the one-step TD error.
-    gae_lambda: float = _setting(0.95, "TRPO: GAE's lambda, in [0, 1]")
+    gae_lambda: float = described_field(0.95, "TRPO: GAE's lambda, in [0, 1]")
     # sb3-contrib's target_kl: the trust region's radius, the mean KL a step may reach.
-    target_kl: float = _setting(
+    target_kl: float = described_field(
         0.01, "TRPO: the trust region's bound on the mean KL between policies, > 0"
     )
 

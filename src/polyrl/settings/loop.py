@@ -16,10 +16,7 @@ from polyrl.checks import (
 from polyrl.envs.kwargs import check_env_kwargs_values
 from polyrl.envs.wrappers import check_wrapper_values
 from polyrl.settings.choice import choose
-
-
-def _setting(default: Any, help_text: str) -> Any:
-    return dataclasses.field(default=default, metadata={"help": help_text})
+from polyrl.settings.schema import described_field as _setting
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,13 @@ from polyrl.explore.params import defaults, help_line
 from polyrl.settings.learners import declaration, learner_config, learner_names
 
 
+def described_field(default: Any, help_text: str) -> Any:
+    """A setting's dataclass field with its help line in its metadata, where the command
+    line's ``--help`` and ``agent_setting_help`` read it (a loop setting, an external
+    learner's own)."""
+    return dataclasses.field(default=default, metadata={"help": help_text})
+
+
 def agent_fields(agent: str) -> dict[str, Any]:
     """Field name -> default of learner ``agent``'s config (an external learner: its own
     settings where it declares them, else its twin's)."""
