@@ -33,6 +33,7 @@ from polyrl.reporting.secondary_comparisons import (
 )
 from polyrl.reporting.statistics import probability_of_improvement
 from polyrl.reporting.success import failed, reached_counts, tolerance
+from polyrl.reporting.task_columns import task_columns
 
 HEADING = "Primary comparison (declared in the suite file before the runs)"
 
@@ -129,28 +130,18 @@ def _pooled(
 
     The final scores enter as they are, each task with its own tolerance: P is a count of
     pairs within a task, which no rescaling of the task's returns changes."""
-    columns: dict[str, list[np.ndarray]] = {m: [] for m in primary}
-    fails: dict[str, list[np.ndarray]] = {m: [] for m in primary}
-    tolerances = []
-    for task in tasks:
-        methods = group_by_method(by_task[task])
+    grouped = {task: group_by_method(by_task[task]) for task in tasks}
+    for task, methods in grouped.items():
         if any(m not in methods for m in primary):
             return None, f"{task} has no compared run of one of them"
-        for m in primary:
-            runs = sorted(methods[m], key=lambda r: r.seed)
-            columns[m].append(np.array([r.final_return for r in runs]))
-            missed = failed(runs, thresholds.get(task))
-            fails[m].append(np.zeros(len(runs), dtype=bool) if missed is None else missed)
-        tolerances.append(tolerance(by_task[task]))
     for m in primary:
-        counts = {t: len(c) for t, c in zip(tasks, columns[m], strict=True)}
+        counts = {task: len(methods[m]) for task, methods in grouped.items()}
         if len(set(counts.values())) > 1:
             return None, f"{m} has unequal runs per task ({counts})"
-    method, against = primary
+    (x, failed_x), (y, failed_y) = (task_columns(grouped, m, thresholds) for m in primary)
     return probability_of_improvement(
-        np.stack(columns[method], axis=1), np.stack(columns[against], axis=1), seed,
-        failed_x=np.stack(fails[method], axis=1), failed_y=np.stack(fails[against], axis=1),
-        tolerance=np.array(tolerances),
+        x, y, seed, failed_x=failed_x, failed_y=failed_y,
+        tolerance=np.array([tolerance(by_task[task]) for task in tasks]),
     ), ""  # fmt: skip
 
 

@@ -41,7 +41,8 @@ from polyrl.reporting.statistics import (
     probability_of_improvement,
 )
 from polyrl.reporting.style import method_styles
-from polyrl.reporting.success import RELATIVE_TOLERANCE, failed, marked_p
+from polyrl.reporting.success import RELATIVE_TOLERANCE, marked_p
+from polyrl.reporting.task_columns import task_columns
 
 THRESHOLDS = np.linspace(0.0, 1.0, 101)  # normalized scores of the performance profile
 # How ``normalized_scores`` normalizes, as the figures write it under their titles.
@@ -137,15 +138,8 @@ def _failures(
     """Method -> (runs, tasks) booleans, shaped and ordered as its ``scores`` (each column
     by seed): True where the run ended short of its task's success threshold; False on a
     task with none."""
-    out = {}
-    for label in scores:
-        columns = []
-        for task in tasks:
-            runs = sorted(group_by_method(by_task[task])[label], key=lambda r: r.seed)
-            missed = failed(runs, thresholds.get(task))
-            columns.append(np.zeros(len(runs), dtype=bool) if missed is None else missed)
-        out[label] = np.stack(columns, axis=1)
-    return out
+    grouped = {task: group_by_method(by_task[task]) for task in tasks}
+    return {label: task_columns(grouped, label, thresholds)[1] for label in scores}
 
 
 def _introduction(
