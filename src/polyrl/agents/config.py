@@ -195,6 +195,12 @@ def config_for(name: str, **overrides: Any) -> LearnerConfig:
     valid fields.
     """
     config_class = LEARNER_CONFIGS[require_choice("agent", name, LEARNER_CONFIGS)]
+    return config_of(config_class, name, **overrides)
+
+
+def config_of(config_class: type, name: str, **overrides: Any) -> Any:
+    """``config_class`` (a learner's config dataclass) with ``overrides`` applied; an
+    unknown field is refused with the closest valid ones, under learner ``name``."""
     valid = field_names(config_class)
     for field in overrides:
         if field not in valid:

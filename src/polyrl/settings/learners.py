@@ -16,9 +16,9 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from polyrl.agents.config import REFERENCE_RANDOM_STEPS, LearnerConfig, config_for, field_names
+from polyrl.agents.config import REFERENCE_RANDOM_STEPS, LearnerConfig, config_for, config_of
 from polyrl.agents.config import learner_names as jax_learner_names
-from polyrl.checks import require_choice, unknown_name_message
+from polyrl.checks import require_choice
 
 JAX = "jax"  # the family of polyrl's own learners
 # The strategy a JAX run uses where none is named: PolyRL's first form (Algorithm 1).
@@ -124,11 +124,7 @@ def learner_config(agent: str, **overrides: Any) -> LearnerConfig:
     learner = declaration(agent)
     if learner.settings is None:
         return config_for(learner.twin, **overrides)
-    valid = field_names(learner.settings)
-    for name in overrides:
-        if name not in valid:
-            raise ValueError(unknown_name_message(f"{agent} config field", name, valid))
-    return learner.settings(**overrides)
+    return config_of(learner.settings, agent, **overrides)
 
 
 def owner_of(explorer: str) -> LearnerDeclaration | None:
